@@ -1,0 +1,331 @@
+//! Reading logs: CSV (optionally gzip) with units in the header into a [`Table`] of SI columns.
+//!
+//! # Format
+//!
+//! - A header row naming the columns, units in brackets (`gyro_x[deg/s]`, see
+//!   [`crate::io::units`]); or no header ([`ReadOptions::has_header`] = false), in which case
+//!   the columns are named `1`, `2`, ... by position.
+//! - One delimiter ([`ReadOptions::delimiter`], `,` by default); no quoting inside data cells
+//!   (header cells may be double-quoted). Spaces around a cell are ignored. `\n` or `\r\n` line
+//!   ends. Blank lines and lines starting with the comment byte (`#` by default) are skipped
+//!   anywhere; line numbers in messages still count them.
+//! - Numbers as Rust and C write them (`-1.5e-3`, `.5`, `inf`, `NaN`); decoded correctly
+//!   rounded (the nearest `f64`, as `str::parse::<f64>`). NaN, ±inf and empty cells are an
+//!   error unless the column request allows them ([`ColumnRequest::allow_non_finite`]); empty
+//!   cells then read as NaN.
+//! - Only the requested columns are decoded and kept; other cells are only counted (so bytes
+//!   that are not UTF-8 in a column nobody asked for go unnoticed).
+//!
+//! # Speed
+//!
+//! The input is read in blocks of [`BLOCK_BYTES`], each block cut at its last newline and
+//! split at newlines into chunks parsed in parallel (rayon), each chunk writing straight into
+//! its own window of the output columns, so no cell and no row allocates. Floats are decoded
+//! by `fast-float2` (the Eisel–Lemire algorithm with a big-decimal fallback, correctly rounded,
+//! same algorithm as the standard library's but decoding from bytes and reporting how much it
+//! consumed, which saves a separate search for each cell's end).
+
+//!
+//! # Layout
+//!
+//! [`CsvReader`] opens a CSV and reads its header first, so a command can ask which columns
+//! are there ([`CsvReader::has_column`]) before it reads any row; [`CsvReader::read`] then
+//! resolves the requests ([`header`]), parses the rows in parallel ([`parse`]) and checks the
+//! time base ([`stamps`]). [`open_table`] does the same for an [`Input`] (gzip, stdin, a
+//! progress bar); [`read_table`] and friends are the one-call forms.
+
+mod header;
+mod options;
+mod parse;
+mod scan;
+mod stamps;
+
+use std::fs::File;
+use std::io::{BufRead, BufReader, Read};
+
+use gyroaid_analysis::progress::{NoProgress, Progress};
+
+pub use options::{
+    BLOCK_BYTES, Column, ColumnRequest, Input, ReadOptions, TIME_COLUMN_NAMES, Table, TimeAxis,
+    TimeSource,
+};
+
+use crate::io::error::{InputError, Location};
+use header::HeaderField;
+use scan::Blocks;
+
+/// Reads a log: opens the input (gzip by extension, `-` for stdin), reads the requested
+/// columns in SI units and checks the time base. See the module docs for the format.
+pub fn read_table(
+    input: &Input,
+    columns: &[ColumnRequest],
+    options: &ReadOptions,
+) -> Result<Table, InputError> {
+    read_table_with_progress(input, columns, options, &NoProgress)
+}
+
+/// [`read_table`] reporting the bytes read to `progress` (for files whose size is known).
+pub fn read_table_with_progress(
+    input: &Input,
+    columns: &[ColumnRequest],
+    options: &ReadOptions,
+    progress: &dyn Progress,
+) -> Result<Table, InputError> {
+    open_table(input, options, progress)?.read(columns)
+}
+
+/// [`read_table`] from any reader (already decompressed); `name` is used in messages,
+/// `size_hint` (bytes) lets the columns be sized once.
+pub fn read_table_from(
+    name: &str,
+    reader: impl Read + Send,
+    size_hint: Option<u64>,
+    columns: &[ColumnRequest],
+    options: &ReadOptions,
+) -> Result<Table, InputError> {
+    CsvReader::new(name, reader, size_hint, options)?.read(columns)
+}
+
+/// A log opened from an [`Input`], its header read: ask [`OpenTable::has_column`], then
+/// [`OpenTable::read`]. The bytes read go to the progress reporter given to [`open_table`].
+pub struct OpenTable<'p> {
+    /// Taken by [`OpenTable::read`].
+    reader: Option<CsvReader<Box<dyn Read + Send + 'p>>>,
+    progress: Option<&'p dyn Progress>,
+}
+
+impl OpenTable<'_> {
+    /// Whether the header has a column this request names (see [`CsvReader::has_column`]).
+    pub fn has_column(&self, request: &ColumnRequest) -> bool {
+        self.reader.as_ref().is_some_and(|r| r.has_column(request))
+    }
+
+    /// Reads the requested columns (see [`CsvReader::read`]).
+    pub fn read(mut self, columns: &[ColumnRequest]) -> Result<Table, InputError> {
+        let reader = self.reader.take().expect("an open table is read once");
+        reader.read(columns)
+    }
+}
+
+impl Drop for OpenTable<'_> {
+    fn drop(&mut self) {
+        if let Some(progress) = self.progress {
+            progress.finish();
+        }
+    }
+}
+
+/// Opens `input` (gzip when a file name ends in `.gz` or standard input starts with the gzip
+/// magic bytes) and reads its header; the bytes of a file are reported to `progress`.
+pub fn open_table<'p>(
+    input: &Input,
+    options: &ReadOptions,
+    progress: &'p dyn Progress,
+) -> Result<OpenTable<'p>, InputError> {
+    let name = input.display_name();
+    let io_err = |cause| InputError::Io {
+        at: Location::file(&name),
+        cause,
+    };
+    match input {
+        Input::Path(path) => {
+            let file = File::open(path).map_err(io_err)?;
+            let size = file.metadata().map(|m| m.len()).ok();
+            let gzip = path
+                .extension()
+                .is_some_and(|e| e.eq_ignore_ascii_case("gz"));
+            progress.start(size.unwrap_or(0), &format!("reading {name}"));
+            let counted = Counting {
+                inner: file,
+                progress,
+            };
+            let (reader, size): (Box<dyn Read + Send + 'p>, _) = if gzip {
+                let decoded = flate2::read::MultiGzDecoder::new(BufReader::new(counted));
+                (Box::new(decoded), None)
+            } else {
+                (Box::new(counted), size)
+            };
+            let opened = CsvReader::new(&name, reader, size, options);
+            if opened.is_err() {
+                progress.finish();
+            }
+            Ok(OpenTable {
+                reader: Some(opened?),
+                progress: Some(progress),
+            })
+        }
+        Input::Stdin => {
+            let mut reader = BufReader::with_capacity(1 << 20, std::io::stdin());
+            let head = reader.fill_buf().map_err(io_err)?;
+            let reader: Box<dyn Read + Send + 'p> = if head.starts_with(&[0x1f, 0x8b]) {
+                Box::new(flate2::bufread::MultiGzDecoder::new(reader))
+            } else {
+                Box::new(reader)
+            };
+            Ok(OpenTable {
+                reader: Some(CsvReader::new(&name, reader, None, options)?),
+                progress: None,
+            })
+        }
+    }
+}
+
+/// Counts bytes read for a progress bar.
+struct Counting<'a, R> {
+    inner: R,
+    progress: &'a dyn Progress,
+}
+
+impl<R: Read> Read for Counting<'_, R> {
+    fn read(&mut self, buf: &mut [u8]) -> std::io::Result<usize> {
+        let n = self.inner.read(buf)?;
+        self.progress.advance(n as u64);
+        Ok(n)
+    }
+}
+
+/// A CSV whose header has been read: which columns it has, then the rows of those asked for.
+pub struct CsvReader<R> {
+    name: String,
+    source: Blocks<R>,
+    size_hint: Option<u64>,
+    options: ReadOptions,
+    fields: Vec<HeaderField>,
+    /// Lines up to and including the header.
+    consumed_lines: u64,
+}
+
+impl<R: Read + Send> CsvReader<R> {
+    /// Checks the options and reads the header of `reader` (already decompressed); `name` is
+    /// used in messages, `size_hint` (bytes) lets the columns be sized once.
+    pub fn new(
+        name: &str,
+        reader: R,
+        size_hint: Option<u64>,
+        options: &ReadOptions,
+    ) -> Result<Self, InputError> {
+        validate_options(name, options)?;
+        let mut source = Blocks::new(name, reader);
+        let (fields, consumed_lines) = header::read_header(name, &mut source, options)?;
+        Ok(CsvReader {
+            name: name.to_string(),
+            source,
+            size_hint,
+            options: options.clone(),
+            fields,
+            consumed_lines,
+        })
+    }
+
+    /// The header cells as written (`1`, `2`, ... without a header row).
+    pub fn headers(&self) -> impl Iterator<Item = &str> {
+        self.fields.iter().map(|f| f.header.as_str())
+    }
+
+    /// Whether the header has a column this request names (by name or header text, else by
+    /// name ignoring case); its unit is checked only by [`CsvReader::read`].
+    pub fn has_column(&self, request: &ColumnRequest) -> bool {
+        !header::matching_fields(&self.fields, request).is_empty()
+    }
+
+    /// Reads the requested columns in SI units, in request order, and checks the time base.
+    pub fn read(mut self, columns: &[ColumnRequest]) -> Result<Table, InputError> {
+        let name = self.name.as_str();
+        let header_line = self.consumed_lines.max(1);
+        let time_request = header::time_request(name, header_line, &self.fields, &self.options)?;
+        let layout = header::layout(
+            name,
+            header_line,
+            &self.fields,
+            columns.iter().chain(time_request.iter()).cloned(),
+            &self.options,
+        )?;
+        let mut rows = parse::read_rows(
+            name,
+            &mut self.source,
+            self.consumed_lines,
+            self.size_hint,
+            &self.fields,
+            &layout,
+        )?;
+        if rows.rows == 0 {
+            return Err(InputError::HeaderOnly {
+                at: Location::line(name, header_line),
+            });
+        }
+        let (time, report) = stamps::time_base(
+            name,
+            &self.options,
+            &self.fields,
+            &layout,
+            &mut rows,
+            columns.len(),
+            time_request.is_some(),
+        )?;
+        let data = &mut rows.data;
+        let mut used = vec![false; data.len()];
+        let mut out_columns = Vec::with_capacity(columns.len());
+        for (i, r) in layout.resolved.iter().take(columns.len()).enumerate() {
+            let slot = layout.slot_of_request[i];
+            let values =
+                if used[slot] || layout.slot_of_request[i + 1..columns.len()].contains(&slot) {
+                    data[slot].clone()
+                } else {
+                    std::mem::take(&mut data[slot])
+                };
+            used[slot] = true;
+            let field = &self.fields[r.field];
+            out_columns.push(Column {
+                name: field.name.clone(),
+                header: field.header.clone(),
+                unit: r.unit,
+                quantity: r.quantity,
+                values,
+            });
+        }
+        Ok(Table {
+            source: self.name,
+            columns: out_columns,
+            time,
+            sample_rate_hz: report.sample_rate_hz,
+            time_report: report,
+        })
+    }
+}
+
+fn validate_options(name: &str, options: &ReadOptions) -> Result<(), InputError> {
+    let bad = |message: String| InputError::BadOption {
+        at: Location::file(name),
+        message,
+    };
+    let d = options.delimiter;
+    if d.is_ascii_alphanumeric()
+        || matches!(d, b'.' | b'-' | b'+' | b'\n' | b'\r' | b'"')
+        || !d.is_ascii()
+    {
+        return Err(bad(format!("{:?} cannot be a delimiter", d as char)));
+    }
+    if let Some(rate) = options.rate_hz
+        && !(rate.is_finite() && rate > 0.0)
+    {
+        return Err(bad(format!(
+            "the sample rate must be a positive number of Hz, found {rate}"
+        )));
+    }
+    let tol = options.time_policy.rate_tolerance;
+    if !(tol.is_finite() && (0.0..0.5).contains(&tol)) {
+        return Err(bad(format!(
+            "the rate tolerance must be in [0, 50) %, found {} %",
+            100.0 * tol
+        )));
+    }
+    if options.comment == Some(d) {
+        return Err(bad("the comment byte cannot be the delimiter".to_string()));
+    }
+    if options.time == TimeSource::RateOnly && options.rate_hz.is_none() {
+        return Err(bad(
+            "without a time column a sample rate is needed".to_string()
+        ));
+    }
+    Ok(())
+}
