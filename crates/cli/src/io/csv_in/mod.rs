@@ -24,14 +24,13 @@
 //! by `fast-float2` (the Eisel–Lemire algorithm with a big-decimal fallback, correctly rounded,
 //! same algorithm as the standard library's but decoding from bytes and reporting how much it
 //! consumed, which saves a separate search for each cell's end).
-
 //!
 //! # Layout
 //!
 //! [`CsvReader`] opens a CSV and reads its header first, so a command can ask which columns
 //! are there ([`CsvReader::has_column`]) before it reads any row; [`CsvReader::read`] then
-//! resolves the requests ([`header`]), parses the rows in parallel ([`parse`]) and checks the
-//! time base ([`stamps`]). [`open_table`] does the same for an [`Input`] (gzip, stdin, a
+//! resolves the requests (`header`), parses the rows in parallel (`parse`) and checks the
+//! time base (`stamps`). [`open_table`] does the same for an [`Input`] (gzip, stdin, a
 //! progress bar); [`read_table`] and friends are the one-call forms.
 
 mod header;
