@@ -5,7 +5,8 @@
 use std::path::{Path, PathBuf};
 
 use assert_cmd::Command;
-use gyroaid::commands::calibrate::{load_platform, read_array_log};
+use gyroaid::io::log::read_array_log;
+use gyroaid::io::platform::load_platform_file as load_platform;
 
 fn data(rel: &str) -> Option<PathBuf> {
     let p = Path::new(env!("CARGO_MANIFEST_DIR"))

@@ -15,11 +15,13 @@ use gyroaid_analysis::calibrate::StillConfig;
 use gyroaid_core::units::{DEG_PER_RAD, RAD_PER_DEG};
 use serde::Serialize;
 
-use super::calibrate::{load_platform, read_array_log};
-use super::{Context, write_columns_csv};
+use super::Context;
 use crate::io::TimeReport;
 use crate::io::atomic::OutputDir;
 use crate::io::exit::UsageError;
+use crate::io::log::read_array_log;
+use crate::io::output::Outputs;
+use crate::io::platform::load_platform_file;
 use crate::report::{Axis, Cell, Figure, Report, Table, format_sig};
 
 /// Flags of `gyroaid array-eval`.
@@ -68,7 +70,7 @@ pub struct ArrayEvalResult<'a> {
 
 /// Runs `gyroaid array-eval`.
 pub fn run(args: &Args, ctx: &Context) -> anyhow::Result<()> {
-    let loaded = load_platform(&args.platform)?;
+    let loaded = load_platform_file(&args.platform)?;
     for (name, v) in [
         ("--still-gyro-std", args.still_gyro_std),
         ("--still-accel-std", args.still_accel_std),
@@ -106,21 +108,21 @@ pub fn run(args: &Args, ctx: &Context) -> anyhow::Result<()> {
         time: &time,
         evaluation: &eval,
     };
-    let report = build_report(&eval, &args.log, &ctx.command_line);
+    let html = build_report(&eval, &args.log, &ctx.command_line).render();
+    let mut files = Outputs::new();
     if let Some(dir) = &args.out {
-        let mut out = OutputDir::begin(dir)?;
+        let out = files.folder(dir)?;
         out.write_json("results.json", &result)?;
-        write_metrics_csv(&mut out, &eval)?;
+        write_metrics_csv(out, &eval)?;
         if eval.units.len() == 1 {
-            write_timeseries(&mut out, &eval)?;
+            write_timeseries(out, &eval)?;
         }
-        report.stage_into(&mut out, "report.html")?;
-        out.commit()?;
+        out.write_bytes("report.html", html.as_bytes())?;
     }
     if let Some(path) = &args.report {
-        super::calibrate::ensure_parent(path)?;
-        report.write_atomic(path)?;
+        files.write_bytes(path, html.as_bytes())?;
     }
+    files.commit()?;
     if ctx.json {
         crate::io::json::print_json(&result)?;
     } else {
@@ -295,7 +297,7 @@ fn write_timeseries(out: &mut OutputDir, e: &ArrayEvaluation) -> anyhow::Result<
     }
     let mut refs: Vec<&[f64]> = vec![&t, &excluded];
     refs.extend(cols.iter().map(Vec::as_slice));
-    write_columns_csv(out, "timeseries.csv", &headers, &refs)?;
+    out.write_columns("timeseries.csv", &headers, &refs)?;
     Ok(())
 }
 

@@ -10,16 +10,17 @@ use std::io::Write;
 use std::path::PathBuf;
 
 use anyhow::Context as _;
-use gyroaid_analysis::calibrate::{
-    ArrayRecord, Calibration, CalibrationConfig, StillConfig, calibrate,
-};
-use gyroaid_analysis::platform::{ColumnUnit, Platform, PlatformFile, render_commented};
+use gyroaid_analysis::calibrate::{Calibration, CalibrationConfig, StillConfig, calibrate};
+use gyroaid_analysis::platform::{Platform, render_commented};
 use gyroaid_core::units::{DEG_PER_RAD, RAD_PER_DEG, STANDARD_GRAVITY_M_S2};
 use serde::Serialize;
 
 use super::Context;
+use crate::io::TimeReport;
 use crate::io::exit::UsageError;
-use crate::io::{ColumnRequest, Input, Quantity, ReadOptions, TimeReport, TimeSource, Unit};
+use crate::io::log::read_array_log;
+use crate::io::output::Outputs;
+use crate::io::platform::load_platform_file;
 use crate::report::{Cell, Report, Table, format_sig};
 
 /// Flags of `gyroaid calibrate`.
@@ -51,111 +52,6 @@ pub struct Args {
     pub gravity: f64,
 }
 
-/// A platform file and its validated model.
-pub struct LoadedPlatform {
-    /// The file as written.
-    pub file: PlatformFile,
-    /// The validated platform.
-    pub platform: Platform,
-}
-
-/// Reads and validates a platform file (a usage error names the file).
-pub fn load_platform(path: &std::path::Path) -> anyhow::Result<LoadedPlatform> {
-    let file = super::read_platform_file(Some(path))?;
-    let platform = Platform::from_file(&file)?;
-    Ok(LoadedPlatform { file, platform })
-}
-
-fn unit_of(u: ColumnUnit) -> Unit {
-    match u {
-        ColumnUnit::DegPerS => Unit::DegPerSecond,
-        ColumnUnit::RadPerS => Unit::RadPerSecond,
-        ColumnUnit::MPerS2 => Unit::MeterPerSecond2,
-        ColumnUnit::G => Unit::StandardGravity,
-        ColumnUnit::MilliG => Unit::MilliG,
-    }
-}
-
-/// Reads the platform's gyro and accelerometer columns (and its exclusion column) from a log
-/// into an [`ArrayRecord`], with the time checks of [`crate::io::time`] at the platform's rate.
-pub fn read_array_log(log: &str, platform: &Platform) -> anyhow::Result<(ArrayRecord, TimeReport)> {
-    let mut requests = Vec::new();
-    for g in &platform.gyros {
-        requests.push(ColumnRequest {
-            name: g.column.clone(),
-            spec: g.column.clone(),
-            unit: Some(unit_of(g.column_unit)),
-            quantity: Quantity::AngularRate,
-            allow_non_finite: true,
-        });
-    }
-    for a in &platform.accelerometers {
-        requests.push(ColumnRequest {
-            name: a.column.clone(),
-            spec: a.column.clone(),
-            unit: Some(unit_of(a.column_unit)),
-            quantity: Quantity::Acceleration,
-            allow_non_finite: true,
-        });
-    }
-    if let Some(flag) = &platform.log.exclude_column {
-        requests.push(
-            ColumnRequest::parse(flag, Quantity::Dimensionless)
-                .context("the platform's [log] exclude_column")?
-                .allow_non_finite(),
-        );
-    }
-    // Duplicated rows are dropped, gaps filled with NaN rows (the evaluation excludes them) and
-    // irregular steps accepted; the time report counts each. The default time column `t`
-    // falls back to the platform's rate when the log has none.
-    let options = ReadOptions {
-        time: if platform.log.time_column == "t" {
-            TimeSource::Auto
-        } else {
-            TimeSource::Column(platform.log.time_column.clone())
-        },
-        rate_hz: Some(platform.sample_rate_hz),
-        time_policy: crate::io::TimePolicy {
-            gaps: crate::io::GapPolicy::Fill,
-            irregular: crate::io::IrregularPolicy::Accept,
-            ..crate::io::TimePolicy::default()
-        },
-        ..ReadOptions::default()
-    };
-    let table = crate::io::read_table(&Input::from_arg(log), &requests, &options)?;
-    let ng = platform.gyros.len();
-    let na = platform.accelerometers.len();
-    let record = ArrayRecord {
-        sample_rate_hz: table.sample_rate_hz,
-        gyro_rad_s: table.columns[..ng]
-            .iter()
-            .map(|c| c.values.clone())
-            .collect(),
-        accel_m_s2: table.columns[ng..ng + na]
-            .iter()
-            .map(|c| c.values.clone())
-            .collect(),
-        flagged: table
-            .columns
-            .get(ng + na)
-            .map(|c| c.values.iter().map(|&v| v != 0.0).collect())
-            .unwrap_or_default(),
-    };
-    Ok((record, table.time_report))
-}
-
-/// Creates the folder an output file goes into, if missing (an error is an output failure).
-pub fn ensure_parent(path: &std::path::Path) -> anyhow::Result<()> {
-    if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
-        std::fs::create_dir_all(dir).map_err(|e| crate::io::OutputError::Io {
-            path: dir.to_path_buf(),
-            action: "create the folder",
-            cause: e,
-        })?;
-    }
-    Ok(())
-}
-
 /// What `gyroaid calibrate --json` prints.
 #[derive(Debug, Serialize)]
 pub struct CalibrateResult<'a> {
@@ -173,7 +69,7 @@ pub struct CalibrateResult<'a> {
 
 /// Runs `gyroaid calibrate`.
 pub fn run(args: &Args, ctx: &Context) -> anyhow::Result<()> {
-    let loaded = load_platform(&args.platform)?;
+    let loaded = load_platform_file(&args.platform)?;
     for (name, v) in [
         ("--still-gyro-std", args.still_gyro_std),
         ("--still-accel-std", args.still_accel_std),
@@ -208,12 +104,13 @@ pub fn run(args: &Args, ctx: &Context) -> anyhow::Result<()> {
         args.platform.display()
     );
     text.push_str(&render_commented(&file));
-    ensure_parent(&args.out)?;
-    crate::io::atomic::write_bytes_atomic(&args.out, text.as_bytes())?;
+    let mut files = Outputs::new();
+    files.write_bytes(&args.out, text.as_bytes())?;
     if let Some(path) = &args.report {
-        ensure_parent(path)?;
-        build_report(&cal, &args.log, &ctx.command_line).write_atomic(path)?;
+        let html = build_report(&cal, &args.log, &ctx.command_line).render();
+        files.write_bytes(path, html.as_bytes())?;
     }
+    files.commit()?;
     if ctx.json {
         crate::io::json::print_json(&CalibrateResult {
             log: &args.log,

@@ -17,10 +17,10 @@ use gyroaid_analysis::psd::{self, WelchConfig};
 use serde::Serialize;
 
 use super::Context;
-use super::noise::LogArgs;
 use crate::io::TimeReport;
 use crate::io::atomic::OutputDir;
 use crate::io::exit::UsageError;
+use crate::io::log::ColumnLogArgs;
 
 /// Flags of `gyroaid delay`.
 #[derive(Debug, clap::Args)]
@@ -59,7 +59,7 @@ pub struct Args {
     pub out: Option<PathBuf>,
     /// How the log is read.
     #[command(flatten)]
-    pub input: LogArgs,
+    pub input: ColumnLogArgs,
 }
 
 /// The whole result: what `results.json` and `--json` hold.

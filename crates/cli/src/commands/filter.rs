@@ -20,11 +20,10 @@
 //!
 //! The CSV and the report are one transaction: after a failure neither exists.
 
-use std::io::Write;
 use std::path::PathBuf;
 
 use gyroaid_analysis::levels;
-use gyroaid_analysis::platform::{FilterKind, NoiseSource, Platform};
+use gyroaid_analysis::platform::{FilterKind, NoiseSource};
 use gyroaid_analysis::psd::{self, WelchConfig};
 use gyroaid_analysis::rate_filter::{self, AxisFilter, AxisNoise, RateFilterSpec};
 use gyroaid_core::Axis;
@@ -32,45 +31,13 @@ use gyroaid_core::units::{DEG_PER_RAD, RAD_PER_DEG};
 use serde::Serialize;
 
 use super::Context;
-use super::simulate::{OutputFiles, is_gzip, load_platform, write_maybe_gzip};
 use crate::io::csv_out::CsvColumn;
 use crate::io::exit::UsageError;
-use crate::io::{
-    ColumnRequest, GapPolicy, Input, Quantity, ReadArgs, ReadOptions, Table, TimeReport,
-    TimeSource, Unit, read_table_with_progress,
-};
+use crate::io::log::{PlatformLogArgs, accel_requests, gyro_requests, read_platform_log};
+use crate::io::output::Outputs;
+use crate::io::platform::{load_platform, platform_at_rate};
+use crate::io::{ColumnRequest, Input, Quantity, TimeReport, Unit};
 use crate::report::{Axis as PlotAxis, Cell, Density, Figure, Report, Series, Table as RTable};
-
-/// How a log is read (shared by `filter` and `tune`): the input flags every command shares
-/// ([`ReadArgs`], docs/cli.md "Input") and `--allow-missing`.
-#[derive(Debug, Clone, clap::Args)]
-pub struct LogArgs {
-    /// The shared input flags.
-    #[command(flatten)]
-    pub input: ReadArgs,
-    /// Accept NaN and empty cells in the sensor columns as missing samples (the Kalman filters
-    /// predict through them; the low-passes output NaN).
-    #[arg(long)]
-    pub allow_missing: bool,
-}
-
-impl LogArgs {
-    /// The reader's options. The filters need uniform samples, so `--gaps keep` is refused;
-    /// without `--time`, the platform's `[log] time_column` names the time column.
-    fn options(&self, platform: &Platform) -> Result<ReadOptions, UsageError> {
-        if self.input.gaps == GapPolicy::Keep {
-            return Err(UsageError(
-                "--gaps keep leaves the samples unevenly spaced, and the filters and noise estimates need uniform samples; use --gaps refuse or --gaps fill"
-                    .into(),
-            ));
-        }
-        let mut options = self.input.to_options()?;
-        if options.time == TimeSource::Auto && platform.log.time_column != "t" {
-            options.time = TimeSource::Column(platform.log.time_column.clone());
-        }
-        Ok(options)
-    }
-}
 
 /// The filter to run (`--filter`).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
@@ -147,84 +114,7 @@ pub struct Args {
     pub report: Option<PathBuf>,
     /// How the log is read.
     #[command(flatten)]
-    pub read: LogArgs,
-}
-
-/// Column requests for the gyro of every platform axis, in axis order.
-pub fn gyro_requests(platform: &Platform) -> anyhow::Result<Vec<(Axis, ColumnRequest)>> {
-    platform
-        .axes
-        .iter()
-        .map(|&axis| {
-            let g = platform.gyro_on(axis).ok_or_else(|| {
-                UsageError(format!("the platform has no gyro on the {axis} axis"))
-            })?;
-            let spec = match g.column_unit.symbol() {
-                "deg/s" => g.column.clone(),
-                unit => format!("{}[{unit}]", g.column),
-            };
-            Ok((axis, ColumnRequest::parse(&spec, Quantity::AngularRate)?))
-        })
-        .collect()
-}
-
-/// Column requests for the accelerometers, in platform order.
-pub fn accel_requests(platform: &Platform) -> anyhow::Result<Vec<ColumnRequest>> {
-    platform
-        .accelerometers
-        .iter()
-        .map(|a| {
-            let spec = match a.column_unit.symbol() {
-                "m/s^2" => a.column.clone(),
-                unit => format!("{}[{unit}]", a.column),
-            };
-            Ok(ColumnRequest::parse(&spec, Quantity::Acceleration)?)
-        })
-        .collect()
-}
-
-/// Reads the requested columns of a log with the flags' options and a progress bar.
-pub fn read_log(
-    input: &Input,
-    requests: &[ColumnRequest],
-    platform: &Platform,
-    read: &LogArgs,
-    ctx: &Context,
-) -> anyhow::Result<Table> {
-    let options = read.options(platform)?;
-    let requests: Vec<ColumnRequest> = requests
-        .iter()
-        .map(|r| {
-            if read.allow_missing {
-                r.clone().allow_non_finite()
-            } else {
-                r.clone()
-            }
-        })
-        .collect();
-    let progress = ctx.progress();
-    let table = read_table_with_progress(input, &requests, &options, progress.as_ref())?;
-    Ok(table)
-}
-
-/// The platform at the log's sample rate: the specs' `R` (white to Nyquist) and the filters
-/// depend on the rate, and the log's is what the samples have. A note when they differ by
-/// more than 1 %.
-pub fn platform_at_rate(platform: &Platform, sample_rate_hz: f64) -> (Platform, Option<String>) {
-    let mut p = platform.clone();
-    let note = ((sample_rate_hz / platform.sample_rate_hz - 1.0).abs() > 0.01).then(|| {
-        format!(
-            "the log is sampled at {} Hz and the platform file says {} Hz; the log's rate is used",
-            sig(sample_rate_hz),
-            platform.sample_rate_hz
-        )
-    });
-    p.sample_rate_hz = sample_rate_hz;
-    (p, note)
-}
-
-fn sig(x: f64) -> f64 {
-    format!("{x:.6e}").parse().unwrap_or(x)
+    pub read: PlatformLogArgs,
 }
 
 /// Results of one axis.
@@ -405,7 +295,7 @@ pub fn run(args: &Args, ctx: &Context) -> anyhow::Result<()> {
             }
         }
     }
-    let platform = load_platform(args.platform.as_deref())?;
+    let platform = load_platform(args.platform.as_deref())?.platform;
     let kind: FilterKind = args
         .filter
         .map(FilterKind::from)
@@ -463,7 +353,9 @@ pub fn run(args: &Args, ctx: &Context) -> anyhow::Result<()> {
         requests.extend(accels.iter().cloned());
     }
 
-    let table = read_log(&input, &requests, &platform, &args.read, ctx)?;
+    let progress = ctx.progress();
+    let table = read_platform_log(&input, &requests, &platform, &args.read, progress.as_ref())?;
+    drop(progress);
     let fs = table.sample_rate_hz;
     let (platform, rate_note) = platform_at_rate(&platform, fs);
     notes.extend(rate_note);
@@ -740,40 +632,16 @@ pub fn run(args: &Args, ctx: &Context) -> anyhow::Result<()> {
         csv.push(CsvColumn::new(name, Unit::DegPerSecond, v));
     }
     crate::io::csv_out::check_columns(&csv)?;
-    let gzip = is_gzip(&args.out);
 
-    let report = args.report.as_ref().map(|_| {
+    // The report is staged first: if it fails, nothing has gone to standard output.
+    let mut files = Outputs::new();
+    if let Some(path) = &args.report {
         let plots = make_plots(&result, &gyro_cols, &outputs, &built, fs);
-        build_report(&result, &plots, &ctx.command_line)
-    });
-
-    if to_stdout {
-        let stdout = std::io::stdout();
-        let mut lock = std::io::BufWriter::with_capacity(1 << 20, stdout.lock());
-        let mut files = OutputFiles::new();
-        if let (Some(path), Some(report)) = (&args.report, &report) {
-            let html = report.render();
-            files.write(path, |w| w.write_all(html.as_bytes()))?;
-        }
-        write_maybe_gzip(&mut lock, gzip, |w| crate::io::csv_out::write_csv(w, &csv))
-            .and_then(|_| lock.flush())
-            .map_err(|cause| crate::io::OutputError::Io {
-                path: PathBuf::from("<stdout>"),
-                action: "write",
-                cause,
-            })?;
-        files.commit()?;
-    } else {
-        let mut files = OutputFiles::new();
-        files.write(&args.out, |w| {
-            write_maybe_gzip(w, gzip, |w| crate::io::csv_out::write_csv(w, &csv))
-        })?;
-        if let (Some(path), Some(report)) = (&args.report, &report) {
-            let html = report.render();
-            files.write(path, |w| w.write_all(html.as_bytes()))?;
-        }
-        files.commit()?;
+        let html = build_report(&result, &plots, &ctx.command_line).render();
+        files.write_bytes(path, html.as_bytes())?;
     }
+    files.write_data(&args.out, |w| crate::io::csv_out::write_csv(w, &csv))?;
+    files.commit()?;
 
     if ctx.json {
         crate::io::json::print_json(&result)?;

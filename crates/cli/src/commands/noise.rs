@@ -5,8 +5,6 @@
 //! One result model ([`NoiseResult`]) is rendered as the terminal table, `--json`,
 //! `results.json`, `psd.csv`, `adev.csv` and the report. Files go into `--out` as one
 //! transaction: a failed run leaves nothing behind.
-//!
-//! Also home of [`LogArgs`], the input flags shared with `gyroaid delay`.
 
 use std::io::Write;
 use std::path::PathBuf;
@@ -21,92 +19,12 @@ use gyroaid_core::units::DEG_PER_RAD;
 use rayon::prelude::*;
 use serde::Serialize;
 
-use super::{Context, write_columns_csv};
-use crate::io::args::ReadArgs;
+use super::Context;
 use crate::io::atomic::{OutputDir, stage_bytes};
 use crate::io::exit::UsageError;
-use crate::io::{ColumnRequest, Input, Quantity, Table, TimeAxis, TimePolicy, TimeReport};
+use crate::io::log::ColumnLogArgs;
+use crate::io::{Table, TimePolicy, TimeReport};
 use crate::report::{Cell, Dash, Density, Figure, Report, Series, Table as ReportTable};
-
-/// How a log is read: the shared input flags ([`ReadArgs`], docs/cli.md "Input"), and the
-/// columns requested as angular rates. Used by `noise` and `delay`.
-#[derive(Debug, Clone, clap::Args)]
-pub struct LogArgs {
-    /// The shared input flags.
-    #[command(flatten)]
-    pub read: ReadArgs,
-    /// Analyse only the samples from this time on, s after the first sample (e.g. the static
-    /// part of a log).
-    #[arg(long, value_name = "S")]
-    pub from: Option<f64>,
-    /// Analyse only the samples up to this time, s after the first sample.
-    #[arg(long, value_name = "S")]
-    pub to: Option<f64>,
-}
-
-impl LogArgs {
-    /// Reads the columns (angular rates, SI) of `log`.
-    pub fn read_rates(
-        &self,
-        log: &str,
-        columns: &[String],
-        progress: &dyn Progress,
-    ) -> anyhow::Result<Table> {
-        let options = self.read.to_options()?;
-        let requests = columns
-            .iter()
-            .map(|c| ColumnRequest::parse(c, Quantity::AngularRate))
-            .collect::<Result<Vec<_>, _>>()?;
-        let table = crate::io::read_table_with_progress(
-            &Input::from_arg(log),
-            &requests,
-            &options,
-            progress,
-        )?;
-        self.window(table)
-    }
-
-    /// Keeps the samples with `from ≤ t − t₀ ≤ to` (`--from`, `--to`).
-    fn window(&self, mut table: Table) -> anyhow::Result<Table> {
-        if self.from.is_none() && self.to.is_none() {
-            return Ok(table);
-        }
-        let times = table.times_s();
-        let t0 = times.first().copied().unwrap_or(0.0);
-        let from = self.from.unwrap_or(f64::NEG_INFINITY);
-        let to = self.to.unwrap_or(f64::INFINITY);
-        if from.is_nan() || to.is_nan() || from >= to {
-            return Err(UsageError(format!("--from {from} s must lie before --to {to} s")).into());
-        }
-        let start = times
-            .iter()
-            .position(|&t| t - t0 >= from)
-            .unwrap_or(times.len());
-        let end = times
-            .iter()
-            .rposition(|&t| t - t0 <= to)
-            .map(|i| i + 1)
-            .unwrap_or(0);
-        if end <= start + 1 {
-            return Err(UsageError(format!(
-                "--from {from} s / --to {to} s leave no samples of the {:.3} s record",
-                table.duration_s()
-            ))
-            .into());
-        }
-        for c in &mut table.columns {
-            c.values = c.values[start..end].to_vec();
-        }
-        table.time = match table.time {
-            TimeAxis::Stamps(t) => TimeAxis::Stamps(t[start..end].to_vec()),
-            TimeAxis::Uniform { rate_hz, .. } => TimeAxis::Uniform {
-                rate_hz,
-                samples: end - start,
-            },
-        };
-        Ok(table)
-    }
-}
 
 /// Which deviation of the Allan family `adev.csv` holds.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum, Serialize)]
@@ -214,7 +132,7 @@ pub struct Args {
     pub kind: KindArg,
     #[command(flatten)]
     /// How the log is read.
-    pub input: LogArgs,
+    pub input: ColumnLogArgs,
 }
 
 /// The whole result of `gyroaid noise`: what `results.json` and `--json` hold.
@@ -785,7 +703,7 @@ fn write_psd_csv(out: &mut OutputDir, r: &NoiseResult) -> anyhow::Result<()> {
         headers.push(format!("asd_{}[deg/s/rtHz]", ident(&c.column)));
         cols.push(&c.spectrum.asd_deg_s_rt_hz);
     }
-    write_columns_csv(out, "psd.csv", &headers, &cols)?;
+    out.write_columns("psd.csv", &headers, &cols)?;
     Ok(())
 }
 
@@ -826,7 +744,7 @@ fn write_adev_csv(out: &mut OutputDir, r: &NoiseResult) -> anyhow::Result<()> {
     }
     let mut cols: Vec<&[f64]> = vec![&tau, &m, &n];
     cols.extend(owned.iter().map(|v| v.as_slice()));
-    write_columns_csv(out, "adev.csv", &headers, &cols)?;
+    out.write_columns("adev.csv", &headers, &cols)?;
     Ok(())
 }
 

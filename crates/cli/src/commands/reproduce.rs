@@ -9,12 +9,12 @@ use std::io::Write;
 use std::path::{Path, PathBuf};
 
 use anyhow::Context as _;
-use gyroaid_analysis::platform::Platform;
 use gyroaid_analysis::reproduce::{self, ReproduceConfig, Reproduction};
 use gyroaid_analysis::stabilize::{self, FilterCase, StabilizeConfig};
 
-use super::{Context, write_columns_csv};
+use super::Context;
 use crate::io::atomic::OutputDir;
+use crate::io::platform::load_platform;
 use crate::report::{Axis, Cell, Dash, Density, Figure, Marker, Report, Series, Table, format_sig};
 
 /// Flags of `gyroaid reproduce`.
@@ -36,9 +36,8 @@ pub struct Args {
 
 /// Runs the reproduction and writes its outputs.
 pub fn run(args: &Args, ctx: &Context) -> anyhow::Result<()> {
-    let file = super::read_platform_file(args.platform.as_deref())?;
-    // Validate early so a bad platform file fails before any work.
-    Platform::from_file(&file)?;
+    // Validated here, so a bad platform file fails before any work.
+    let loaded = load_platform(args.platform.as_deref())?;
     if !(args.duration.is_finite() && args.duration >= 5.0) {
         return Err(crate::io::exit::UsageError(format!(
             "--duration must be at least 5 s, got {}",
@@ -52,11 +51,11 @@ pub fn run(args: &Args, ctx: &Context) -> anyhow::Result<()> {
         ..ReproduceConfig::default()
     };
     let progress = ctx.progress();
-    let result =
-        reproduce::reproduce(&file, &config, progress.as_ref()).context("reproducing the paper")?;
+    let result = reproduce::reproduce(&loaded.file, &config, progress.as_ref())
+        .context("reproducing the paper")?;
     // The stabilization loop (paper Fig. 10) on the same platform.
     let mut stab_cfg = StabilizeConfig::paper_default();
-    stab_cfg.platform = Platform::from_file(&file)?;
+    stab_cfg.platform = loaded.platform;
     stab_cfg.axes = stab_cfg.platform.axes.clone();
     stab_cfg.seed = args.seed;
     let stab = stabilize::compare(&stab_cfg, &FilterCase::fig10(), progress.as_ref())
@@ -142,7 +141,7 @@ fn write_figure_data(out: &mut OutputDir, r: &Reproduction) -> anyhow::Result<()
         headers.push(format!("{}[deg/s]", slug(name)));
         cols.push(v);
     }
-    write_columns_csv(out, "zero_position_timeseries.csv", &headers, &cols)?;
+    out.write_columns("zero_position_timeseries.csv", &headers, &cols)?;
 
     if let Some(first) = z.spectra.first() {
         let mut headers = vec!["frequency[Hz]".to_string()];
@@ -151,7 +150,7 @@ fn write_figure_data(out: &mut OutputDir, r: &Reproduction) -> anyhow::Result<()
             headers.push(format!("{}_asd[deg/s/rtHz]", slug(&s.label)));
             cols.push(&s.asd_deg_s_rt_hz);
         }
-        write_columns_csv(out, "zero_position_asd.csv", &headers, &cols)?;
+        out.write_columns("zero_position_asd.csv", &headers, &cols)?;
     }
 
     let levels: Vec<f64> = z.rows.iter().map(|r| r.level_deg_s_rt_hz).collect();
@@ -187,12 +186,7 @@ fn write_figure_data(out: &mut OutputDir, r: &Reproduction) -> anyhow::Result<()
             headers.push(format!("{}[deg/s]", slug(name)));
             cols.push(v);
         }
-        write_columns_csv(
-            out,
-            &format!("open_loop_{}hz.csv", o.freq_hz),
-            &headers,
-            &cols,
-        )?;
+        out.write_columns(&format!("open_loop_{}hz.csv", o.freq_hz), &headers, &cols)?;
     }
     out.write("open_loop_delays.csv", |w| {
         writeln!(
@@ -225,7 +219,7 @@ fn write_figure_data(out: &mut OutputDir, r: &Reproduction) -> anyhow::Result<()
         headers.push(format!("{}_gain", slug(&c.filter)));
         cols.push(&c.gain);
     }
-    write_columns_csv(out, "analytic_delay.csv", &headers, &cols)?;
+    out.write_columns("analytic_delay.csv", &headers, &cols)?;
 
     for s in &r.sweeps {
         let value: Vec<f64> = s.points.iter().map(|p| p.value).collect();
@@ -257,8 +251,7 @@ fn write_figure_data(out: &mut OutputDir, r: &Reproduction) -> anyhow::Result<()
             "steady_gain".into(),
             "crossover[Hz]".into(),
         ];
-        write_columns_csv(
-            out,
+        out.write_columns(
             &format!("sweep_{}.csv", slug(&s.parameter)),
             &headers,
             &[&value, &k, &kc, &raw, &bw, &gain, &fc],

@@ -12,7 +12,7 @@ use std::f64::consts::{PI, TAU};
 use std::io::Write;
 use std::path::PathBuf;
 
-use gyroaid_analysis::platform::{NoiseSource, Platform, PlatformFile};
+use gyroaid_analysis::platform::NoiseSource;
 use gyroaid_analysis::rate_filter::{self, AxisFilter, RateFilterSpec, Reading};
 use gyroaid_analysis::sim::dynamics::Response as SensorResponse;
 use gyroaid_core::Axis;
@@ -20,9 +20,10 @@ use gyroaid_core::units::{DEG_PER_RAD, RAD_PER_DEG};
 use num_complex::Complex64;
 use serde::Serialize;
 
-use super::{Context, write_columns_csv};
+use super::Context;
 use crate::io::atomic::{OutputDir, stage_bytes};
 use crate::io::exit::UsageError;
+use crate::io::platform::load_platform;
 use crate::report::{Axis as PlotAxis, Cell, Figure, Report, Series, Table as ReportTable};
 
 /// Flags of `gyroaid response`.
@@ -285,14 +286,6 @@ fn parse_spec(spec: &str) -> Result<Parsed, UsageError> {
     }
 }
 
-/// The platform, when a filter or `--total` needs one.
-fn load_platform(args: &Args) -> anyhow::Result<Platform> {
-    Ok(match &args.platform {
-        Some(path) => Platform::read(path)?,
-        None => Platform::from_file(&PlatformFile::paper_default())?,
-    })
-}
-
 fn compute(args: &Args) -> anyhow::Result<ResponseResult> {
     let parsed: Vec<Parsed> = args
         .filter
@@ -308,7 +301,7 @@ fn compute(args: &Args) -> anyhow::Result<ResponseResult> {
         || (needs_noise && !explicit_noise)
         || args.rate.is_none();
     let platform = if needs_platform {
-        let mut p = load_platform(args)?;
+        let mut p = load_platform(args.platform.as_deref())?.platform;
         if let Some(rate) = args.rate {
             // R and Q per sample and the filters depend on the rate: use the one asked for.
             p.sample_rate_hz = rate;
@@ -396,7 +389,12 @@ fn compute(args: &Args) -> anyhow::Result<ResponseResult> {
         let sigma = match (args.bias_rw_deg_s2_rt_s, &platform) {
             (Some(s), _) => s * RAD_PER_DEG,
             (None, Some(p)) => p.filter.bias_random_walk_rad_s2_rt_s,
-            (None, None) => load_platform(args)?.filter.bias_random_walk_rad_s2_rt_s,
+            (None, None) => {
+                load_platform(args.platform.as_deref())?
+                    .platform
+                    .filter
+                    .bias_random_walk_rad_s2_rt_s
+            }
         };
         if !(sigma.is_finite() && sigma > 0.0) {
             return Err(UsageError(format!(
@@ -617,7 +615,7 @@ fn write_csv(out: &mut OutputDir, r: &ResponseResult) -> anyhow::Result<()> {
     }
     let mut cols: Vec<&[f64]> = vec![&freqs];
     cols.extend(owned.iter().map(|v| v.as_slice()));
-    write_columns_csv(out, "bode.csv", &headers, &cols)?;
+    out.write_columns("bode.csv", &headers, &cols)?;
     Ok(())
 }
 

@@ -5,16 +5,11 @@
 //! `alpha_true_x[deg/s^2]`) and, with `--accel-truth`, each accelerometer's noise-free reading
 //! (`acc_true_1[m/s^2]`). It is written atomically (`-` writes to standard output, a name ending
 //! in `.gz` is gzip-compressed), so `gyroaid filter` and `gyroaid tune` read it back as is.
-//!
-//! This module also holds the two helpers the other working commands share: loading a platform
-//! ([`load_platform`]) and staging output files in several folders as one transaction
-//! ([`OutputFiles`]).
 
 use std::io::Write;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 use anyhow::Context as _;
-use gyroaid_analysis::platform::Platform;
 use gyroaid_analysis::sim::motion::{Motion, MotionFile, Tone, Waveform};
 use gyroaid_analysis::sim::{self, SimOptions};
 use gyroaid_core::Axis;
@@ -22,9 +17,9 @@ use gyroaid_core::units::RAD_PER_DEG;
 use serde::Serialize;
 
 use super::Context;
-use crate::io::OutputError;
-use crate::io::atomic::OutputDir;
 use crate::io::exit::UsageError;
+use crate::io::output::{Outputs, is_gzip};
+use crate::io::platform::load_platform;
 
 /// Flags of `gyroaid simulate`.
 #[derive(Debug, clap::Args)]
@@ -79,16 +74,6 @@ pub struct SimulateResult {
     pub out: String,
     /// Whether the output is gzip-compressed.
     pub gzip: bool,
-}
-
-/// Reads and validates a platform file, or returns the built-in default platform.
-pub fn load_platform(path: Option<&Path>) -> anyhow::Result<Platform> {
-    let file = super::read_platform_file(path)?;
-    let platform = Platform::from_file(&file).with_context(|| match path {
-        Some(p) => format!("platform file {}", p.display()),
-        None => "the built-in platform".to_string(),
-    })?;
-    Ok(platform)
 }
 
 /// Parses `AXIS:AMPLITUDE_DEG_S:FREQUENCY_HZ`.
@@ -186,7 +171,7 @@ pub fn run(args: &Args, ctx: &Context) -> anyhow::Result<()> {
         ))
         .into());
     }
-    let platform = load_platform(args.platform.as_deref())?;
+    let platform = load_platform(args.platform.as_deref())?.platform;
     let (motion, motion_words) = motion_from_args(args)?;
     let options = SimOptions {
         duration_s: args.duration,
@@ -201,7 +186,6 @@ pub fn run(args: &Args, ctx: &Context) -> anyhow::Result<()> {
     let columns = output.columns();
     let headers: Vec<String> = columns.iter().map(|c| c.header()).collect();
     let n = output.len();
-    let gzip = is_gzip(&args.out);
     let write = |w: &mut dyn Write| -> std::io::Result<()> {
         let mut buf = ryu::Buffer::new();
         let mut line = String::with_capacity(24 * columns.len());
@@ -221,21 +205,9 @@ pub fn run(args: &Args, ctx: &Context) -> anyhow::Result<()> {
         }
         Ok(())
     };
-    if to_stdout {
-        let stdout = std::io::stdout();
-        let mut lock = std::io::BufWriter::with_capacity(1 << 20, stdout.lock());
-        write_maybe_gzip(&mut lock, gzip, write)
-            .and_then(|_| lock.flush())
-            .map_err(|cause| OutputError::Io {
-                path: PathBuf::from("<stdout>"),
-                action: "write",
-                cause,
-            })?;
-    } else {
-        let mut files = OutputFiles::new();
-        files.write(&args.out, |w| write_maybe_gzip(w, gzip, write))?;
-        files.commit()?;
-    }
+    let mut files = Outputs::new();
+    files.write_data(&args.out, write)?;
+    files.commit()?;
 
     let result = SimulateResult {
         platform: platform.name.clone(),
@@ -246,7 +218,7 @@ pub fn run(args: &Args, ctx: &Context) -> anyhow::Result<()> {
         motion: motion_words,
         columns: headers,
         out: args.out.display().to_string(),
-        gzip,
+        gzip: is_gzip(&args.out),
     };
     if ctx.json {
         crate::io::json::print_json(&result)?;
@@ -263,81 +235,6 @@ pub fn run(args: &Args, ctx: &Context) -> anyhow::Result<()> {
         ));
     }
     Ok(())
-}
-
-/// Whether a path names a gzip file (`.gz`).
-pub(crate) fn is_gzip(path: &Path) -> bool {
-    path.extension()
-        .is_some_and(|e| e.eq_ignore_ascii_case("gz"))
-}
-
-/// Runs `write` on `w`, through a gzip encoder when `gzip`.
-pub(crate) fn write_maybe_gzip(
-    w: &mut dyn Write,
-    gzip: bool,
-    write: impl FnOnce(&mut dyn Write) -> std::io::Result<()>,
-) -> std::io::Result<()> {
-    if gzip {
-        let mut enc = flate2::write::GzEncoder::new(w, flate2::Compression::fast());
-        write(&mut enc)?;
-        enc.finish()?.flush()
-    } else {
-        write(w)
-    }
-}
-
-/// Output files in any folders, written as one transaction: each file is staged in its
-/// folder's [`OutputDir`] and nothing appears until [`OutputFiles::commit`]; dropped without a
-/// commit (an error), every staged file and every folder it created are removed.
-///
-/// Files in one folder are renamed together (all or nothing, see [`OutputDir::commit`]);
-/// folders are committed one after the other, so only a rename failing in a second folder,
-/// after the first was committed, could leave part of the outputs.
-#[derive(Debug, Default)]
-pub(crate) struct OutputFiles {
-    dirs: Vec<OutputDir>,
-}
-
-impl OutputFiles {
-    pub(crate) fn new() -> Self {
-        Self::default()
-    }
-
-    /// Stages `path` written by `write`.
-    pub(crate) fn write(
-        &mut self,
-        path: &Path,
-        write: impl FnOnce(&mut dyn Write) -> std::io::Result<()>,
-    ) -> Result<PathBuf, OutputError> {
-        let name = path
-            .file_name()
-            .and_then(|n| n.to_str())
-            .ok_or_else(|| OutputError::BadName {
-                name: path.display().to_string(),
-            })?
-            .to_string();
-        let parent = match path.parent() {
-            Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
-            _ => PathBuf::from("."),
-        };
-        let index = match self.dirs.iter().position(|d| d.path() == parent) {
-            Some(i) => i,
-            None => {
-                self.dirs.push(OutputDir::begin(&parent)?);
-                self.dirs.len() - 1
-            }
-        };
-        self.dirs[index].write(&name, write)
-    }
-
-    /// Renames every staged file into place.
-    pub(crate) fn commit(self) -> Result<Vec<PathBuf>, OutputError> {
-        let mut placed = Vec::new();
-        for d in self.dirs {
-            placed.extend(d.commit()?);
-        }
-        Ok(placed)
-    }
 }
 
 #[cfg(test)]

@@ -14,6 +14,7 @@ use gyroaid_analysis::stabilize::{FilterCase, StabilizeConfig, StabilizeReport, 
 use super::Context;
 use crate::io::atomic::OutputDir;
 use crate::io::exit::UsageError;
+use crate::io::platform::load_platform;
 use crate::report::{Axis, Cell, Figure, Report, Table, format_sig};
 
 /// Flags of `gyroaid stabilize`.
@@ -41,7 +42,7 @@ pub struct Args {
 
 /// Runs the comparison and writes its outputs.
 pub fn run(args: &Args, ctx: &Context) -> anyhow::Result<()> {
-    let platform = super::simulate::load_platform(args.platform.as_deref())?;
+    let platform = load_platform(args.platform.as_deref())?.platform;
     if !(args.duration.is_finite() && args.duration > 4.0) {
         return Err(UsageError(format!(
             "--duration must be more than 4 s, got {}",

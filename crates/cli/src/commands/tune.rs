@@ -33,10 +33,13 @@ use gyroaid_core::units::{DEG_PER_RAD, RAD_PER_DEG};
 use serde::Serialize;
 
 use super::Context;
-use super::filter::{LogArgs, accel_requests, gyro_requests, platform_at_rate, read_log};
-use super::simulate::{OutputFiles, load_platform};
 use crate::io::exit::UsageError;
-use crate::io::{Input, InputError, TimeReport};
+use crate::io::log::{
+    PlatformLogArgs, accel_requests, gyro_requests, read_platform_log_with_group,
+};
+use crate::io::output::Outputs;
+use crate::io::platform::{load_platform, platform_at_rate};
+use crate::io::{Input, TimeReport};
 
 /// Flags of `gyroaid tune`.
 #[derive(Debug, clap::Args)]
@@ -53,7 +56,7 @@ pub struct Args {
     pub out: Option<PathBuf>,
     /// How the log is read.
     #[command(flatten)]
-    pub read: LogArgs,
+    pub read: PlatformLogArgs,
 }
 
 /// `R` and `Q` of one axis, measured and from the specs, with what they give.
@@ -176,35 +179,31 @@ pub fn steady(r: f64, q: f64, fs: f64) -> (f64, f64, f64) {
 pub fn tune_log(
     platform: &Platform,
     input: &Input,
-    read: &LogArgs,
+    read: &PlatformLogArgs,
     ctx: &Context,
 ) -> anyhow::Result<TuneResult> {
     let gyros = gyro_requests(platform)?;
     let accels = accel_requests(platform)?;
     let mut notes = Vec::new();
-    let mut requests: Vec<_> = gyros.iter().map(|(_, r)| r.clone()).collect();
-    requests.extend(accels.iter().cloned());
-    let (table, with_accels) = match read_log(input, &requests, platform, read, ctx) {
-        Ok(t) => (t, !accels.is_empty()),
-        Err(e) => {
-            // No accelerometer columns in the log: Q from the specs.
-            let missing_accel = e.downcast_ref::<InputError>().is_some_and(|ie| match ie {
-                InputError::MissingColumn { requested, .. } => {
-                    accels.iter().any(|a| &a.spec == requested)
-                }
-                _ => false,
-            });
-            if !missing_accel {
-                return Err(e);
-            }
-            notes.push(
-                "the log has no accelerometer columns (or not all of them): Q is taken from the specifications"
-                    .into(),
-            );
-            let only_gyros: Vec<_> = gyros.iter().map(|(_, r)| r.clone()).collect();
-            (read_log(input, &only_gyros, platform, read, ctx)?, false)
-        }
-    };
+    let gyro_only: Vec<_> = gyros.iter().map(|(_, r)| r.clone()).collect();
+    let progress = ctx.progress();
+    let (table, all_accels) = read_platform_log_with_group(
+        input,
+        &gyro_only,
+        &accels,
+        platform,
+        read,
+        progress.as_ref(),
+    )?;
+    drop(progress);
+    let with_accels = all_accels && !accels.is_empty();
+    if !all_accels {
+        // No accelerometer columns in the log: Q from the specs.
+        notes.push(
+            "the log has no accelerometer columns (or not all of them): Q is taken from the specifications"
+                .into(),
+        );
+    }
     if accels.is_empty() {
         notes.push(
             "the platform has no accelerometers: Q is taken from the specifications (none there either: Q = 0)"
@@ -355,13 +354,12 @@ fn toml_float(v: f64) -> String {
 
 /// Runs `tune`.
 pub fn run(args: &Args, ctx: &Context) -> anyhow::Result<()> {
-    let platform = load_platform(args.platform.as_deref())?;
+    let platform = load_platform(args.platform.as_deref())?.platform;
     let input = Input::from_arg(&args.log);
     let result = tune_log(&platform, &input, &args.read, ctx)?;
     if let Some(out) = &args.out {
-        let mut files = OutputFiles::new();
-        let text = result.filter_toml.clone();
-        files.write(out, |w| w.write_all(text.as_bytes()))?;
+        let mut files = Outputs::new();
+        files.write_bytes(out, result.filter_toml.as_bytes())?;
         files.commit()?;
     }
     if ctx.json {

@@ -8,13 +8,16 @@
 //! [`OutputDir`] extends this to a set of files: all are staged first and renamed into place
 //! only by [`OutputDir::commit`], so a run that fails half-way through its outputs leaves the
 //! folder as it was (and removes the folder itself if the run created it).
+//!
+//! This is the bottom layer of the output side: it knows bytes, not formats. The formats add
+//! their own staging methods to [`OutputDir`] (`write_json` in [`super::json`], `write_csv` and
+//! `write_columns` in [`super::csv_out`]), and [`super::output`] makes one transaction of the
+//! folders and files a command writes.
 
 use std::fs::{self, File, OpenOptions};
 use std::io::{self, BufWriter, Write};
 use std::path::{Component, Path, PathBuf};
 use std::sync::atomic::{AtomicU64, Ordering};
-
-use serde::Serialize;
 
 use super::error::OutputError;
 
@@ -269,26 +272,6 @@ impl OutputDir {
     /// Stages `bytes` as `name`.
     pub fn write_bytes(&mut self, name: &str, bytes: &[u8]) -> Result<PathBuf, OutputError> {
         self.write(name, |w| w.write_all(bytes))
-    }
-
-    /// Stages `value` as pretty JSON (see [`crate::io::json`]).
-    pub fn write_json<T: Serialize + ?Sized>(
-        &mut self,
-        name: &str,
-        value: &T,
-    ) -> Result<PathBuf, OutputError> {
-        let text = super::json::to_pretty_string(value)?;
-        self.write(name, |w| w.write_all(text.as_bytes()))
-    }
-
-    /// Stages a CSV of columns (see [`crate::io::csv_out`]).
-    pub fn write_csv(
-        &mut self,
-        name: &str,
-        columns: &[super::csv_out::CsvColumn<'_>],
-    ) -> Result<PathBuf, OutputError> {
-        super::csv_out::check_columns(columns)?;
-        self.write(name, |w| super::csv_out::write_csv(w, columns))
     }
 
     /// Renames every staged file into place; returns their paths. See the type's docs for

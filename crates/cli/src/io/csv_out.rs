@@ -8,6 +8,7 @@
 use std::io::{self, Write};
 use std::path::{Path, PathBuf};
 
+use super::atomic::OutputDir;
 use super::error::OutputError;
 use super::units::Unit;
 
@@ -105,6 +106,50 @@ pub fn write_csv(out: &mut dyn Write, columns: &[CsvColumn<'_>]) -> io::Result<(
         out.write_all(&line)?;
     }
     out.flush()
+}
+
+impl OutputDir {
+    /// Stages a CSV of columns (see [`write_csv`]).
+    pub fn write_csv(
+        &mut self,
+        name: &str,
+        columns: &[CsvColumn<'_>],
+    ) -> Result<PathBuf, OutputError> {
+        check_columns(columns)?;
+        self.write(name, |w| write_csv(w, columns))
+    }
+
+    /// Stages a CSV of numeric columns with the given header cells (units in brackets,
+    /// values as they are written). Numbers are written by `ryu` (shortest round-trip form),
+    /// NaN as `NaN`; a shorter column is padded with NaN.
+    pub fn write_columns(
+        &mut self,
+        name: &str,
+        headers: &[String],
+        columns: &[&[f64]],
+    ) -> Result<PathBuf, OutputError> {
+        let rows = columns.iter().map(|c| c.len()).max().unwrap_or(0);
+        self.write(name, |w| {
+            let mut line = String::new();
+            line.push_str(&headers.join(","));
+            line.push('\n');
+            w.write_all(line.as_bytes())?;
+            let mut buf = ryu::Buffer::new();
+            for k in 0..rows {
+                line.clear();
+                for (i, c) in columns.iter().enumerate() {
+                    if i > 0 {
+                        line.push(',');
+                    }
+                    let v = c.get(k).copied().unwrap_or(f64::NAN);
+                    line.push_str(format_f64(&mut buf, v));
+                }
+                line.push('\n');
+                w.write_all(line.as_bytes())?;
+            }
+            Ok(())
+        })
+    }
 }
 
 /// Writes a CSV file atomically (see [`crate::io::atomic`]).

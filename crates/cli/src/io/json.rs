@@ -12,6 +12,7 @@ use std::path::{Path, PathBuf};
 
 use serde::Serialize;
 
+use super::atomic::OutputDir;
 use super::error::OutputError;
 use super::units::Unit;
 
@@ -46,6 +47,18 @@ pub fn print_json<T: Serialize + ?Sized>(value: &T) -> Result<(), OutputError> {
             action: "write",
             cause,
         })
+}
+
+impl OutputDir {
+    /// Stages `value` as pretty JSON (see the module docs).
+    pub fn write_json<T: Serialize + ?Sized>(
+        &mut self,
+        name: &str,
+        value: &T,
+    ) -> Result<PathBuf, OutputError> {
+        let text = to_pretty_string(value)?;
+        self.write(name, |w| w.write_all(text.as_bytes()))
+    }
 }
 
 /// Writes pretty JSON to a file atomically.

@@ -1,15 +1,25 @@
-//! Input and output: reading logs into SI tables, writing CSV and JSON atomically, progress
-//! bars and exit codes. The commands build on these; see `docs/cli.md` for the user's view.
+//! Input and output: everything a command reads and writes goes through here. The commands
+//! validate their flags, call the analysis and hand the results to [`crate::export`]; they
+//! open no file themselves. See `docs/cli.md` for the user's view.
 //!
-//! - [`csv_in`]: CSV (gzip, stdin) → [`Table`], columns chosen by name, units converted.
-//! - [`units`]: units in headers (`gyro_x[deg/s]`) and their SI factors.
-//! - [`time`]: time stamps checked and repaired (duplicates, gaps, irregular rate).
-//! - [`atomic`]: atomic file writes and output-folder transactions.
-//! - [`csv_out`]: CSV with unit headers, fast float formatting.
+//! Reading:
+//! - [`log`]: how a command reads its log (the flag groups, a platform's column map, the
+//!   sensor-array reader) on top of
+//! - [`csv_in`]: CSV (gzip, stdin) → [`Table`], columns chosen by name, units converted;
+//! - [`units`]: units in headers (`gyro_x[deg/s]`) and their SI factors;
+//! - [`time`]: time stamps checked and repaired (duplicates, gaps, irregular rate);
+//! - [`args`]: the shared input flags (`--rate`, `--time`, `--gaps`, ...) for clap;
+//! - [`platform`]: the platform file, loaded and validated once, matched to a log's rate.
+//!
+//! Writing:
+//! - [`output`]: one transaction for all the files of a run (any folders, gzip, `--out -`) on
+//!   top of
+//! - [`atomic`]: atomic file writes and output-folder staging;
+//! - [`csv_out`]: CSV with unit headers, fast float formatting;
 //! - [`json`]: JSON results with units in their keys.
-//! - [`progress`]: a terminal progress bar for [`gyroaid_analysis::progress::Progress`].
-//! - [`exit`]: the exit-code scheme.
-//! - [`args`]: the shared input flags (`--rate`, `--time`, `--gaps`, ...) for clap.
+//!
+//! And: [`progress`], a terminal progress bar for [`gyroaid_analysis::progress::Progress`];
+//! [`exit`], the exit-code scheme.
 
 pub mod args;
 pub mod atomic;
@@ -18,14 +28,17 @@ pub mod csv_out;
 mod error;
 pub mod exit;
 pub mod json;
+pub mod log;
+pub mod output;
+pub mod platform;
 pub mod progress;
 pub mod time;
 pub mod units;
 
 pub use args::ReadArgs;
 pub use csv_in::{
-    Column, ColumnRequest, Input, ReadOptions, Table, TimeAxis, TimeSource, read_table,
-    read_table_from, read_table_with_progress,
+    Column, ColumnRequest, CsvReader, Input, OpenTable, ReadOptions, Table, TimeAxis, TimeSource,
+    open_table, read_table, read_table_from, read_table_with_progress,
 };
 pub use error::{InputError, Location, OutputError};
 pub use time::{DuplicatePolicy, GapPolicy, IrregularPolicy, TimePolicy, TimeReport};

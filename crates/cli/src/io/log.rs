@@ -1,0 +1,288 @@
+//! Reading a log for a command: the flag groups that say how ([`PlatformLogArgs`] for the
+//! commands that find their columns through a platform file, [`ColumnLogArgs`] for those whose
+//! columns are named on the command line), the column requests a platform's column map makes,
+//! and the reads themselves, on top of [`super::csv_in`].
+
+use anyhow::Context as _;
+use gyroaid_analysis::calibrate::ArrayRecord;
+use gyroaid_analysis::platform::{ColumnUnit, Platform};
+use gyroaid_analysis::progress::Progress;
+use gyroaid_core::Axis;
+
+use super::args::ReadArgs;
+use super::csv_in::{
+    ColumnRequest, Input, ReadOptions, Table, TimeAxis, TimeSource, open_table, read_table,
+    read_table_with_progress,
+};
+use super::exit::UsageError;
+use super::time::{GapPolicy, IrregularPolicy, TimePolicy, TimeReport};
+use super::units::{Quantity, Unit};
+
+/// How a log is read through a platform's column map (`filter`, `tune`): the input flags every
+/// command shares ([`ReadArgs`], docs/cli.md "Input") and `--allow-missing`.
+#[derive(Debug, Clone, clap::Args)]
+pub struct PlatformLogArgs {
+    /// The shared input flags.
+    #[command(flatten)]
+    pub input: ReadArgs,
+    /// Accept NaN and empty cells in the sensor columns as missing samples (the Kalman filters
+    /// predict through them; the low-passes output NaN).
+    #[arg(long)]
+    pub allow_missing: bool,
+}
+
+impl PlatformLogArgs {
+    /// The reader's options. The filters need uniform samples, so `--gaps keep` is refused;
+    /// without `--time`, the platform's `[log] time_column` names the time column.
+    pub fn options(&self, platform: &Platform) -> Result<ReadOptions, UsageError> {
+        if self.input.gaps == GapPolicy::Keep {
+            return Err(UsageError(
+                "--gaps keep leaves the samples unevenly spaced, and the filters and noise estimates need uniform samples; use --gaps refuse or --gaps fill"
+                    .into(),
+            ));
+        }
+        let mut options = self.input.to_options()?;
+        if options.time == TimeSource::Auto && platform.log.time_column != "t" {
+            options.time = TimeSource::Column(platform.log.time_column.clone());
+        }
+        Ok(options)
+    }
+
+    /// The requests as read: with `--allow-missing`, non-finite samples are accepted.
+    fn requests(&self, requests: &[ColumnRequest]) -> Vec<ColumnRequest> {
+        requests
+            .iter()
+            .map(|r| {
+                if self.allow_missing {
+                    r.clone().allow_non_finite()
+                } else {
+                    r.clone()
+                }
+            })
+            .collect()
+    }
+}
+
+/// Column requests for the gyro of every platform axis, in axis order.
+pub fn gyro_requests(platform: &Platform) -> anyhow::Result<Vec<(Axis, ColumnRequest)>> {
+    platform
+        .axes
+        .iter()
+        .map(|&axis| {
+            let g = platform.gyro_on(axis).ok_or_else(|| {
+                UsageError(format!("the platform has no gyro on the {axis} axis"))
+            })?;
+            let spec = match g.column_unit.symbol() {
+                "deg/s" => g.column.clone(),
+                unit => format!("{}[{unit}]", g.column),
+            };
+            Ok((axis, ColumnRequest::parse(&spec, Quantity::AngularRate)?))
+        })
+        .collect()
+}
+
+/// Column requests for the accelerometers, in platform order.
+pub fn accel_requests(platform: &Platform) -> anyhow::Result<Vec<ColumnRequest>> {
+    platform
+        .accelerometers
+        .iter()
+        .map(|a| {
+            let spec = match a.column_unit.symbol() {
+                "m/s^2" => a.column.clone(),
+                unit => format!("{}[{unit}]", a.column),
+            };
+            Ok(ColumnRequest::parse(&spec, Quantity::Acceleration)?)
+        })
+        .collect()
+}
+
+/// Reads the requested columns of a log with the flags' options.
+pub fn read_platform_log(
+    input: &Input,
+    requests: &[ColumnRequest],
+    platform: &Platform,
+    args: &PlatformLogArgs,
+    progress: &dyn Progress,
+) -> anyhow::Result<Table> {
+    let options = args.options(platform)?;
+    Ok(read_table_with_progress(
+        input,
+        &args.requests(requests),
+        &options,
+        progress,
+    )?)
+}
+
+/// Reads `required` and, when the log has every one of them, the columns of `group` too (one
+/// read: the header is looked at first). Returns the table and whether `group` was read.
+pub fn read_platform_log_with_group(
+    input: &Input,
+    required: &[ColumnRequest],
+    group: &[ColumnRequest],
+    platform: &Platform,
+    args: &PlatformLogArgs,
+    progress: &dyn Progress,
+) -> anyhow::Result<(Table, bool)> {
+    let options = args.options(platform)?;
+    let log = open_table(input, &options, progress)?;
+    let with_group = group.iter().all(|r| log.has_column(r));
+    let mut requests = required.to_vec();
+    if with_group {
+        requests.extend(group.iter().cloned());
+    }
+    Ok((log.read(&args.requests(&requests))?, with_group))
+}
+
+/// How a log is read when its columns are named on the command line (`noise`, `delay`): the
+/// shared input flags ([`ReadArgs`], docs/cli.md "Input") and a time window.
+#[derive(Debug, Clone, clap::Args)]
+pub struct ColumnLogArgs {
+    /// The shared input flags.
+    #[command(flatten)]
+    pub read: ReadArgs,
+    /// Analyse only the samples from this time on, s after the first sample (e.g. the static
+    /// part of a log).
+    #[arg(long, value_name = "S")]
+    pub from: Option<f64>,
+    /// Analyse only the samples up to this time, s after the first sample.
+    #[arg(long, value_name = "S")]
+    pub to: Option<f64>,
+}
+
+impl ColumnLogArgs {
+    /// Reads the columns (angular rates, SI) of `log`.
+    pub fn read_rates(
+        &self,
+        log: &str,
+        columns: &[String],
+        progress: &dyn Progress,
+    ) -> anyhow::Result<Table> {
+        let options = self.read.to_options()?;
+        let requests = columns
+            .iter()
+            .map(|c| ColumnRequest::parse(c, Quantity::AngularRate))
+            .collect::<Result<Vec<_>, _>>()?;
+        let table = read_table_with_progress(&Input::from_arg(log), &requests, &options, progress)?;
+        self.window(table)
+    }
+
+    /// Keeps the samples with `from ≤ t − t₀ ≤ to` (`--from`, `--to`).
+    fn window(&self, mut table: Table) -> anyhow::Result<Table> {
+        if self.from.is_none() && self.to.is_none() {
+            return Ok(table);
+        }
+        let times = table.times_s();
+        let t0 = times.first().copied().unwrap_or(0.0);
+        let from = self.from.unwrap_or(f64::NEG_INFINITY);
+        let to = self.to.unwrap_or(f64::INFINITY);
+        if from.is_nan() || to.is_nan() || from >= to {
+            return Err(UsageError(format!("--from {from} s must lie before --to {to} s")).into());
+        }
+        let start = times
+            .iter()
+            .position(|&t| t - t0 >= from)
+            .unwrap_or(times.len());
+        let end = times
+            .iter()
+            .rposition(|&t| t - t0 <= to)
+            .map(|i| i + 1)
+            .unwrap_or(0);
+        if end <= start + 1 {
+            return Err(UsageError(format!(
+                "--from {from} s / --to {to} s leave no samples of the {:.3} s record",
+                table.duration_s()
+            ))
+            .into());
+        }
+        for c in &mut table.columns {
+            c.values = c.values[start..end].to_vec();
+        }
+        table.time = match table.time {
+            TimeAxis::Stamps(t) => TimeAxis::Stamps(t[start..end].to_vec()),
+            TimeAxis::Uniform { rate_hz, .. } => TimeAxis::Uniform {
+                rate_hz,
+                samples: end - start,
+            },
+        };
+        Ok(table)
+    }
+}
+
+fn unit_of(u: ColumnUnit) -> Unit {
+    match u {
+        ColumnUnit::DegPerS => Unit::DegPerSecond,
+        ColumnUnit::RadPerS => Unit::RadPerSecond,
+        ColumnUnit::MPerS2 => Unit::MeterPerSecond2,
+        ColumnUnit::G => Unit::StandardGravity,
+        ColumnUnit::MilliG => Unit::MilliG,
+    }
+}
+
+/// Reads every gyro and accelerometer column of a sensor array (and its exclusion column)
+/// from a log into an [`ArrayRecord`], with the time checks of [`crate::io::time`] at the
+/// platform's rate (`calibrate`, `array-eval`).
+pub fn read_array_log(log: &str, platform: &Platform) -> anyhow::Result<(ArrayRecord, TimeReport)> {
+    let mut requests = Vec::new();
+    for g in &platform.gyros {
+        requests.push(ColumnRequest {
+            name: g.column.clone(),
+            spec: g.column.clone(),
+            unit: Some(unit_of(g.column_unit)),
+            quantity: Quantity::AngularRate,
+            allow_non_finite: true,
+        });
+    }
+    for a in &platform.accelerometers {
+        requests.push(ColumnRequest {
+            name: a.column.clone(),
+            spec: a.column.clone(),
+            unit: Some(unit_of(a.column_unit)),
+            quantity: Quantity::Acceleration,
+            allow_non_finite: true,
+        });
+    }
+    if let Some(flag) = &platform.log.exclude_column {
+        requests.push(
+            ColumnRequest::parse(flag, Quantity::Dimensionless)
+                .context("the platform's [log] exclude_column")?
+                .allow_non_finite(),
+        );
+    }
+    // Duplicated rows are dropped, gaps filled with NaN rows (the evaluation excludes them) and
+    // irregular steps accepted; the time report counts each. The default time column `t`
+    // falls back to the platform's rate when the log has none.
+    let options = ReadOptions {
+        time: if platform.log.time_column == "t" {
+            TimeSource::Auto
+        } else {
+            TimeSource::Column(platform.log.time_column.clone())
+        },
+        rate_hz: Some(platform.sample_rate_hz),
+        time_policy: TimePolicy {
+            gaps: GapPolicy::Fill,
+            irregular: IrregularPolicy::Accept,
+            ..TimePolicy::default()
+        },
+        ..ReadOptions::default()
+    };
+    let table = read_table(&Input::from_arg(log), &requests, &options)?;
+    let ng = platform.gyros.len();
+    let na = platform.accelerometers.len();
+    let record = ArrayRecord {
+        sample_rate_hz: table.sample_rate_hz,
+        gyro_rad_s: table.columns[..ng]
+            .iter()
+            .map(|c| c.values.clone())
+            .collect(),
+        accel_m_s2: table.columns[ng..ng + na]
+            .iter()
+            .map(|c| c.values.clone())
+            .collect(),
+        flagged: table
+            .columns
+            .get(ng + na)
+            .map(|c| c.values.iter().map(|&v| v != 0.0).collect())
+            .unwrap_or_default(),
+    };
+    Ok((record, table.time_report))
+}

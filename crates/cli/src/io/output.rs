@@ -1,0 +1,172 @@
+//! Where a command's outputs go: every file a run writes, in any folders, and at most one data
+//! stream on standard output (`--out -`), as one transaction ([`Outputs`]).
+//!
+//! The layers below: [`super::atomic`] stages files and renames them into place, folder by
+//! folder; [`super::csv_out`] and [`super::json`] are the formats. A command stages everything
+//! it writes here and calls [`Outputs::commit`] once, after its last computation: a run that
+//! fails leaves nothing behind, and no reader sees half a file.
+
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+use super::atomic::OutputDir;
+use super::error::OutputError;
+
+/// Whether an output path is `-`, standard output.
+pub fn is_stdout(path: &Path) -> bool {
+    path.as_os_str() == "-"
+}
+
+/// Whether a path names a gzip file (`.gz`).
+pub fn is_gzip(path: &Path) -> bool {
+    path.extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("gz"))
+}
+
+/// Runs `write` on `w`, through a gzip encoder when `gzip`.
+fn write_maybe_gzip(
+    w: &mut dyn Write,
+    gzip: bool,
+    write: impl FnOnce(&mut dyn Write) -> std::io::Result<()>,
+) -> std::io::Result<()> {
+    if gzip {
+        let mut enc = flate2::write::GzEncoder::new(w, flate2::Compression::fast());
+        write(&mut enc)?;
+        enc.finish()?.flush()
+    } else {
+        write(w)
+    }
+}
+
+/// The outputs of one run: files staged in their folders' [`OutputDir`]s, nothing visible
+/// until [`Outputs::commit`]; dropped without a commit (an error), every staged file and every
+/// folder the run created are removed.
+///
+/// Files in one folder are renamed together (all or nothing, see [`OutputDir::commit`]);
+/// folders are committed one after the other, so only a rename failing in a second folder,
+/// after the first was committed, could leave part of the outputs.
+#[derive(Debug, Default)]
+pub struct Outputs {
+    dirs: Vec<OutputDir>,
+}
+
+impl Outputs {
+    /// Nothing staged yet.
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// The output folder `dir` (created if missing, removed again if the run fails), to stage
+    /// files into by name.
+    pub fn folder(&mut self, dir: &Path) -> Result<&mut OutputDir, OutputError> {
+        let index = match self.dirs.iter().position(|d| d.path() == dir) {
+            Some(i) => i,
+            None => {
+                self.dirs.push(OutputDir::begin(dir)?);
+                self.dirs.len() - 1
+            }
+        };
+        Ok(&mut self.dirs[index])
+    }
+
+    /// Stages the file `path` (in any folder), written by `write`.
+    pub fn write(
+        &mut self,
+        path: &Path,
+        write: impl FnOnce(&mut dyn Write) -> std::io::Result<()>,
+    ) -> Result<PathBuf, OutputError> {
+        let name = path
+            .file_name()
+            .and_then(|n| n.to_str())
+            .ok_or_else(|| OutputError::BadName {
+                name: path.display().to_string(),
+            })?
+            .to_string();
+        let parent = match path.parent() {
+            Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
+            _ => PathBuf::from("."),
+        };
+        self.folder(&parent)?.write(&name, write)
+    }
+
+    /// Stages `bytes` as the file `path`.
+    pub fn write_bytes(&mut self, path: &Path, bytes: &[u8]) -> Result<PathBuf, OutputError> {
+        self.write(path, |w| w.write_all(bytes))
+    }
+
+    /// The data a command was asked for with `--out PATH`: staged as the file `path`, or, for
+    /// `-`, written to standard output now (stage the other outputs first, so that an error
+    /// in them leaves standard output empty). A name ending in `.gz` is gzip-compressed.
+    pub fn write_data(
+        &mut self,
+        path: &Path,
+        write: impl FnOnce(&mut dyn Write) -> std::io::Result<()>,
+    ) -> Result<(), OutputError> {
+        let gzip = is_gzip(path);
+        if is_stdout(path) {
+            let stdout = std::io::stdout();
+            let mut lock = std::io::BufWriter::with_capacity(1 << 20, stdout.lock());
+            write_maybe_gzip(&mut lock, gzip, write)
+                .and_then(|_| lock.flush())
+                .map_err(|cause| OutputError::Io {
+                    path: PathBuf::from("<stdout>"),
+                    action: "write",
+                    cause,
+                })
+        } else {
+            self.write(path, |w| write_maybe_gzip(w, gzip, write))
+                .map(|_| ())
+        }
+    }
+
+    /// Renames every staged file into place; returns their paths.
+    pub fn commit(self) -> Result<Vec<PathBuf>, OutputError> {
+        let mut placed = Vec::new();
+        for d in self.dirs {
+            placed.extend(d.commit()?);
+        }
+        Ok(placed)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn files_in_several_folders_appear_together_or_not_at_all() {
+        let root = tempfile::tempdir().unwrap();
+        let a = root.path().join("a/x.csv");
+        let b = root.path().join("b/c/y.html");
+        {
+            let mut out = Outputs::new();
+            out.write_data(&a, |w| w.write_all(b"1\n")).unwrap();
+            out.write_bytes(&b, b"<p>").unwrap();
+            // Dropped without a commit, as after an error.
+        }
+        assert!(!root.path().join("a").exists() && !root.path().join("b").exists());
+        let mut out = Outputs::new();
+        out.write_data(&a, |w| w.write_all(b"1\n")).unwrap();
+        out.write_bytes(&b, b"<p>").unwrap();
+        assert!(!a.exists());
+        assert_eq!(out.commit().unwrap().len(), 2);
+        assert_eq!(std::fs::read(&a).unwrap(), b"1\n");
+        assert_eq!(std::fs::read(&b).unwrap(), b"<p>");
+    }
+
+    #[test]
+    fn gz_names_are_compressed() {
+        let root = tempfile::tempdir().unwrap();
+        let path = root.path().join("x.csv.gz");
+        let mut out = Outputs::new();
+        out.write_data(&path, |w| w.write_all(b"t[s]\n0\n"))
+            .unwrap();
+        out.commit().unwrap();
+        let bytes = std::fs::read(&path).unwrap();
+        assert_eq!(&bytes[..2], &[0x1f, 0x8b]);
+        let mut text = String::new();
+        std::io::Read::read_to_string(&mut flate2::read::GzDecoder::new(&bytes[..]), &mut text)
+            .unwrap();
+        assert_eq!(text, "t[s]\n0\n");
+    }
+}
