@@ -4,12 +4,30 @@ use std::fmt::Write as _;
 
 use super::svg::escape;
 use super::{Block, CONTENT_SECURITY_POLICY, NoteKind, Report, Table, Tone};
+use crate::io::OutputError;
+
+impl Report {
+    /// The complete HTML page: `<!DOCTYPE html>`, inline CSS, inline SVG, no script, no
+    /// external resource (see [`CONTENT_SECURITY_POLICY`]).
+    pub fn render(&self) -> String {
+        page(self)
+    }
+
+    /// Renders and writes the page to `path` atomically (temporary file, then rename; see
+    /// [`crate::io::atomic`]): a failed write leaves no file behind. Returns the final path.
+    pub fn write_atomic(
+        &self,
+        path: impl AsRef<std::path::Path>,
+    ) -> Result<std::path::PathBuf, OutputError> {
+        crate::io::atomic::write_bytes_atomic(path, self.render().as_bytes())
+    }
+}
 
 /// The report's style sheet, inlined into every page.
 const STYLE: &str = include_str!("style.css");
 
 /// The page for `r`.
-pub(crate) fn render(r: &Report) -> String {
+fn page(r: &Report) -> String {
     let mut o = String::with_capacity(64 * 1024);
     let title = escape(&r.title);
     let _ = write!(

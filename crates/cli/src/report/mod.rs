@@ -489,31 +489,6 @@ impl Report {
             .filter(|b| matches!(b, Block::Figure(_)))
             .count()
     }
-
-    /// The complete HTML page: `<!DOCTYPE html>`, inline CSS, inline SVG, no script, no
-    /// external resource (see [`CONTENT_SECURITY_POLICY`]).
-    pub fn render(&self) -> String {
-        html::render(self)
-    }
-
-    /// Renders and writes the page to `path` atomically (temporary file, then rename; see
-    /// [`crate::io::atomic`]): a failed write leaves no file behind. Returns the final path.
-    pub fn write_atomic(
-        &self,
-        path: impl AsRef<std::path::Path>,
-    ) -> Result<std::path::PathBuf, crate::io::OutputError> {
-        crate::io::atomic::write_bytes_atomic(path, self.render().as_bytes())
-    }
-
-    /// Renders the page and stages it as `name` in an output folder transaction; it appears
-    /// with the folder's other files at [`crate::io::atomic::OutputDir::commit`].
-    pub fn stage_into(
-        &self,
-        dir: &mut crate::io::atomic::OutputDir,
-        name: &str,
-    ) -> Result<std::path::PathBuf, crate::io::OutputError> {
-        dir.write_bytes(name, self.render().as_bytes())
-    }
 }
 
 /// Joins arguments into a command line a POSIX shell would split back the same way.

@@ -6,8 +6,6 @@
 //! Non-finite values, and values ≤ 0 on a logarithmic axis, are gaps: a line breaks there and
 //! a point is not drawn. Empty series and empty panels are allowed (the panel says "no data").
 
-use super::svg;
-
 /// An sRGB colour.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct Color {
@@ -753,12 +751,6 @@ impl Figure {
     /// The title.
     pub fn title(&self) -> &str {
         &self.title
-    }
-
-    /// Draws the figure as a standalone `<svg>` element. `id` prefixes the element ids
-    /// (clip paths), so figures sharing a page need distinct ids.
-    pub fn to_svg(&self, id: &str) -> String {
-        super::render::render(self, &svg::escape(id), &[])
     }
 }
 

@@ -447,6 +447,14 @@ struct PanelLayout {
     rect: Rect,
 }
 
+impl Figure {
+    /// Draws the figure as a standalone `<svg>` element. `id` prefixes the element ids
+    /// (clip paths), so figures sharing a page need distinct ids.
+    pub fn to_svg(&self, id: &str) -> String {
+        render(self, &escape(id), &[])
+    }
+}
+
 /// Draws `fig` as an `<svg>` element; `id` (already escaped) prefixes element ids.
 pub(crate) fn render(fig: &Figure, id: &str, report: &[LabelStyle]) -> String {
     let styles = Styles::collect(fig, report);
