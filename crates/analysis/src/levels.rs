@@ -8,6 +8,8 @@
 //! * [`band_density`]: the mean of a one-sided Welch PSD over a band, square-rooted — the usual
 //!   "noise density" of a datasheet, read from a flat part of the spectrum.
 //! * [`summary`]: mean, RMS about the mean, both densities.
+//! * [`detrended`]: the residuals about a least-squares line (a bias and a slow drift are not
+//!   noise), and [`mean_square`] of such residuals.
 
 use serde::Serialize;
 
@@ -133,4 +135,51 @@ pub fn band_rms(spectrum: &Spectrum, low_hz: f64, high_hz: f64) -> Result<f64, L
         .filter(|f| **f >= low_hz && **f <= high_hz)
         .count();
     Ok(d * (count as f64 * spectrum.resolution_hz()).sqrt())
+}
+
+/// Residuals of `x` about its least-squares straight line over the sample index; non-finite
+/// samples are skipped (and left out of the result).
+pub fn detrended(x: &[f64]) -> Vec<f64> {
+    let pts: Vec<(f64, f64)> = x
+        .iter()
+        .enumerate()
+        .filter(|(_, v)| v.is_finite())
+        .map(|(i, v)| (i as f64, *v))
+        .collect();
+    let n = pts.len() as f64;
+    if pts.len() < 2 {
+        return pts.iter().map(|_| 0.0).collect();
+    }
+    let (mi, mv) = pts
+        .iter()
+        .fold((0.0, 0.0), |(a, b), (i, v)| (a + i / n, b + v / n));
+    let (mut sxy, mut sxx) = (0.0, 0.0);
+    for (i, v) in &pts {
+        sxy += (i - mi) * (v - mv);
+        sxx += (i - mi) * (i - mi);
+    }
+    let slope = if sxx > 0.0 { sxy / sxx } else { 0.0 };
+    pts.iter().map(|(i, v)| v - mv - slope * (i - mi)).collect()
+}
+
+/// Mean square of residuals (their mean already removed, as by [`detrended`]): the
+/// population variance, `1/n`; 0 for no residuals.
+pub fn mean_square(residuals: &[f64]) -> f64 {
+    residuals.iter().map(|v| v * v).sum::<f64>() / residuals.len().max(1) as f64
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn detrend_removes_a_line_exactly() {
+        let x: Vec<f64> = (0..100)
+            .map(|i| 3.0 + 0.5 * i as f64 + if i % 2 == 0 { 1.0 } else { -1.0 })
+            .collect();
+        let r = detrended(&x);
+        // ±1 alternating about a line: the residual variance is 1 up to the small tilt the
+        // alternation itself has over an even count.
+        assert!((mean_square(&r) - 1.0).abs() < 1e-3, "{}", mean_square(&r));
+    }
 }

@@ -1,9 +1,18 @@
-//! Library side of the `gyroaid` command: input and output, the report, and the commands.
-//! `main.rs` is a thin shell over [`main_entry`]: it parses the flags, calls [`run`], prints the
-//! error chain once and maps it to an exit code ([`io::exit`]).
+//! Library side of the `gyroaid` command. `main.rs` is a thin shell over [`main_entry`]: it
+//! parses the flags, calls [`run`], prints the error chain once and maps it to an exit code
+//! ([`io::exit`]).
+//!
+//! - [`cli`]: what was typed (clap);
+//! - [`commands`]: one leaf per subcommand: validate the flags, read, call the analysis,
+//!   export;
+//! - [`io`]: everything read and written (logs, platform files, output transactions);
+//! - [`export`]: the exporters, one per format (terminal text, CSV, TOML, HTML; JSON is the
+//!   serialized result);
+//! - [`report`]: the HTML report and its SVG figures.
 
 pub mod cli;
 pub mod commands;
+pub mod export;
 pub mod io;
 pub mod report;
 

@@ -1,5 +1,12 @@
-//! The subcommands: each takes its parsed flags and a [`Context`], does its work through the
-//! library crates, and renders one result model as text, JSON, CSV and HTML.
+//! The subcommands. Each one is a leaf: it validates its flags into a configuration, reads
+//! through [`crate::io`], calls the analysis in `gyroaid-analysis`, and hands the result to the
+//! exporters of [`crate::export`] (terminal text, JSON, CSV, HTML). No command imports
+//! another; what two of them share lives in `io` or `export`.
+//!
+//! What goes where on the terminal is decided here, once ([`Context`]): standard output gets
+//! the result (JSON with `--json`, else the text table), standard error the progress bars and
+//! the one-line summaries; `-q` keeps only what was asked for (`--json`, data to `--out -`)
+//! and the errors.
 
 pub mod array_eval;
 pub mod calibrate;
@@ -16,7 +23,9 @@ pub mod tune;
 use std::io::Write;
 
 use gyroaid_analysis::progress::{NoProgress, Progress};
+use serde::Serialize;
 
+use crate::io::OutputError;
 use crate::io::progress::TerminalProgress;
 
 /// What every command gets besides its own flags.
@@ -24,7 +33,8 @@ use crate::io::progress::TerminalProgress;
 pub struct Context {
     /// `--json`: results as JSON on standard output.
     pub json: bool,
-    /// `--quiet`: nothing on standard error but errors.
+    /// `--quiet`: nothing on standard error but errors, nothing on standard output but what
+    /// was asked for.
     pub quiet: bool,
     /// The command line, for reports.
     pub command_line: Vec<String>,
@@ -44,6 +54,22 @@ impl Context {
     pub fn say(&self, text: &str) {
         if !self.quiet {
             let _ = writeln!(std::io::stderr(), "{text}");
+        }
+    }
+
+    /// Prints the result on standard output: as JSON with `--json` (asked for, so also when
+    /// quiet), else the terminal text unless quiet.
+    pub fn print_result<T: Serialize + ?Sized>(
+        &self,
+        result: &T,
+        text: impl FnOnce() -> String,
+    ) -> Result<(), OutputError> {
+        if self.json {
+            crate::io::json::print_json(result)
+        } else if self.quiet {
+            Ok(())
+        } else {
+            crate::io::output::print_text(&text())
         }
     }
 }

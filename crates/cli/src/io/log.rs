@@ -7,6 +7,7 @@ use anyhow::Context as _;
 use gyroaid_analysis::calibrate::ArrayRecord;
 use gyroaid_analysis::platform::{ColumnUnit, Platform};
 use gyroaid_analysis::progress::Progress;
+use gyroaid_analysis::tune::GyroRecord;
 use gyroaid_core::Axis;
 
 use super::args::ReadArgs;
@@ -15,6 +16,7 @@ use super::csv_in::{
     read_table_with_progress,
 };
 use super::exit::UsageError;
+use super::platform::platform_at_rate;
 use super::time::{GapPolicy, IrregularPolicy, TimePolicy, TimeReport};
 use super::units::{Quantity, Unit};
 
@@ -131,6 +133,85 @@ pub fn read_platform_log_with_group(
         requests.extend(group.iter().cloned());
     }
     Ok((log.read(&args.requests(&requests))?, with_group))
+}
+
+/// A static log read for measuring `R` and `Q` (`tune`, `filter --tune-from`): the gyro of
+/// every platform axis and, when the log has all of them, the accelerometers; the platform at
+/// the log's rate; notes on what is missing.
+#[derive(Debug, Clone)]
+pub struct StaticLog {
+    /// The columns read.
+    pub table: Table,
+    /// The platform at the log's sample rate ([`platform_at_rate`]).
+    pub platform: Platform,
+    /// The gyro requests, per platform axis.
+    pub gyros: Vec<(Axis, ColumnRequest)>,
+    /// The accelerometer requests, when the log has every one of them.
+    pub accels: Option<Vec<ColumnRequest>>,
+    /// What the reading found: accelerometer columns missing, a sample rate other than the
+    /// platform file's.
+    pub notes: Vec<String>,
+}
+
+impl StaticLog {
+    /// The gyro records, in platform axis order.
+    pub fn gyro_records(&self) -> Vec<GyroRecord<'_>> {
+        self.gyros
+            .iter()
+            .map(|(axis, r)| GyroRecord {
+                axis: *axis,
+                column: &r.spec,
+                rate_rad_s: self.table.values(&r.name).unwrap_or(&[]),
+            })
+            .collect()
+    }
+
+    /// The accelerometer records (m/s², platform order), when read.
+    pub fn accel_records(&self) -> Option<Vec<&[f64]>> {
+        self.accels.as_ref().map(|accels| {
+            accels
+                .iter()
+                .map(|r| self.table.values(&r.name).unwrap_or(&[]))
+                .collect()
+        })
+    }
+}
+
+/// Reads a static log (see [`StaticLog`]): one read, the header looked at first for the
+/// accelerometer columns.
+pub fn read_static_log(
+    input: &Input,
+    platform: &Platform,
+    args: &PlatformLogArgs,
+    progress: &dyn Progress,
+) -> anyhow::Result<StaticLog> {
+    let gyros = gyro_requests(platform)?;
+    let accels = accel_requests(platform)?;
+    let gyro_only: Vec<_> = gyros.iter().map(|(_, r)| r.clone()).collect();
+    let (table, all_accels) =
+        read_platform_log_with_group(input, &gyro_only, &accels, platform, args, progress)?;
+    let mut notes = Vec::new();
+    if !all_accels {
+        notes.push(
+            "the log has no accelerometer columns (or not all of them): Q is taken from the specifications"
+                .into(),
+        );
+    }
+    if accels.is_empty() {
+        notes.push(
+            "the platform has no accelerometers: Q is taken from the specifications (none there either: Q = 0)"
+                .into(),
+        );
+    }
+    let (platform, rate_note) = platform_at_rate(platform, table.sample_rate_hz);
+    notes.extend(rate_note);
+    Ok(StaticLog {
+        table,
+        platform,
+        gyros,
+        accels: (all_accels && !accels.is_empty()).then_some(accels),
+        notes,
+    })
 }
 
 /// How a log is read when its columns are named on the command line (`noise`, `delay`): the

@@ -17,6 +17,19 @@ pub fn is_stdout(path: &Path) -> bool {
     path.as_os_str() == "-"
 }
 
+/// Writes text to standard output (a closed pipe is an output error, not a panic).
+pub fn print_text(text: &str) -> Result<(), OutputError> {
+    let stdout = std::io::stdout();
+    let mut lock = stdout.lock();
+    lock.write_all(text.as_bytes())
+        .and_then(|_| lock.flush())
+        .map_err(|cause| OutputError::Io {
+            path: PathBuf::from("<stdout>"),
+            action: "write",
+            cause,
+        })
+}
+
 /// Whether a path names a gzip file (`.gz`).
 pub fn is_gzip(path: &Path) -> bool {
     path.extension()

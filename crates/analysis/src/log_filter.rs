@@ -1,0 +1,566 @@
+//! Filtering a log: the rate filters of [`rate_filter`] run over every platform axis of a
+//! recorded log, with the counts, gains and noise levels a user checks the result by.
+//!
+//! 1. The angular acceleration of every sample ([`Acceleration`]): read from the log, or
+//!    solved from the accelerometer array by least squares with the gyros' rates for the
+//!    centripetal term ([`rate_filter::angular_acceleration`]).
+//! 2. `R` and `Q` of the Kalman filters ([`NoiseOrigin`]): given by the caller, the paper's
+//!    printed numbers, measured on a static log ([`crate::tune`]), or the platform file's
+//!    `[filter] noise_source`.
+//! 3. The filter on each axis; per axis the steady gain and crossover `−ln(1 − K)/(2πT)` of a
+//!    Kalman filter, the counts of missing and gated samples, and the noise levels of input and
+//!    output in the paper's sense (`RMS/√(fs/2)` after the first second, meaningful for a
+//!    static log, which [`AxisFiltered::static_ish`] judges against the gyro's specified noise).
+//! 4. On request, the data of the report's figures ([`FilterFigures`]): two seconds of input
+//!    and output, their spectra, and the response of the filter used.
+//!
+//! The result model ([`FilteredLog`]) carries its units in its field names, in degrees as a
+//! user reads them; the filtered records stay in SI.
+
+use gyroaid_core::Axis;
+use gyroaid_core::units::{DEG_PER_RAD, RAD_PER_DEG};
+use serde::Serialize;
+
+use crate::levels::{self, detrended, mean_square};
+use crate::platform::{FilterKind, NoiseSource, Platform};
+use crate::progress::NoProgress;
+use crate::psd::{self, WelchConfig};
+use crate::rate_filter::{self, AxisFilter, AxisNoise, RateFilterError, RateFilterSpec};
+use crate::tune::{GyroRecord, QSource};
+
+/// Where the Kalman filters' `R` and `Q` come from.
+#[derive(Clone, Debug, PartialEq)]
+pub enum NoiseOrigin {
+    /// Given by the caller for every axis (physical reading).
+    Given {
+        /// `R`, (rad/s)².
+        r_rad2_s2: f64,
+        /// `Q`, (rad/s²)².
+        q_rad2_s4: f64,
+    },
+    /// The paper's printed `R = 35`, `Q = 0.3` taken per step with `Γ = 1`.
+    PaperLiteral,
+    /// Measured per axis on a static log ([`crate::tune::tune`]).
+    Measured {
+        /// The static log as named.
+        log: String,
+        /// Where its `Q` came from.
+        q_source: QSource,
+        /// The values per axis.
+        noise: Vec<AxisNoise>,
+    },
+    /// The platform file's `[filter] noise_source`.
+    Platform(NoiseSource),
+}
+
+impl NoiseOrigin {
+    /// [`NoiseOrigin::Given`] from `R` in (°/s)² and `Q` in (°/s²)².
+    pub fn given(r_deg2_s2: f64, q_deg2_s4: f64) -> Self {
+        NoiseOrigin::Given {
+            r_rad2_s2: r_deg2_s2 * RAD_PER_DEG * RAD_PER_DEG,
+            q_rad2_s4: q_deg2_s4 * RAD_PER_DEG * RAD_PER_DEG,
+        }
+    }
+
+    /// Whether the filters read `R` and `Q` per step as the paper prints them.
+    pub fn is_paper_literal(&self) -> bool {
+        matches!(
+            self,
+            NoiseOrigin::PaperLiteral | NoiseOrigin::Platform(NoiseSource::PaperLiteral)
+        )
+    }
+
+    /// `R` and `Q` per axis in the physical reading (none for the paper-literal one).
+    fn axis_noise(&self, platform: &Platform) -> Result<Vec<AxisNoise>, LogFilterError> {
+        let every_axis = |r_rad2_s2: f64, q_rad2_s4: f64| {
+            platform
+                .axes
+                .iter()
+                .map(|&axis| AxisNoise {
+                    axis,
+                    r_rad2_s2,
+                    q_rad2_s4,
+                })
+                .collect()
+        };
+        Ok(match self {
+            NoiseOrigin::Given {
+                r_rad2_s2,
+                q_rad2_s4,
+            } => every_axis(*r_rad2_s2, *q_rad2_s4),
+            NoiseOrigin::Measured { noise, .. } => noise.clone(),
+            NoiseOrigin::PaperLiteral | NoiseOrigin::Platform(NoiseSource::PaperLiteral) => {
+                Vec::new()
+            }
+            NoiseOrigin::Platform(NoiseSource::Explicit {
+                r_rad2_s2,
+                q_rad2_s4,
+            }) => every_axis(*r_rad2_s2, *q_rad2_s4),
+            NoiseOrigin::Platform(NoiseSource::Specs) => rate_filter::spec_noise(platform)
+                .map_err(|source| LogFilterError::SpecNoise {
+                    platform: platform.name.clone(),
+                    source,
+                })?,
+        })
+    }
+}
+
+/// One angular-acceleration record read from a log.
+#[derive(Clone, Copy, Debug)]
+pub struct AlphaRecord<'a> {
+    /// The platform axis.
+    pub axis: Axis,
+    /// The column as named.
+    pub column: &'a str,
+    /// The angular acceleration, rad/s².
+    pub alpha_rad_s2: &'a [f64],
+}
+
+/// The angular acceleration the Kalman filters fuse.
+#[derive(Clone, Debug)]
+pub enum Acceleration<'a> {
+    /// None (the low-passes and the raw gyro need none).
+    None,
+    /// Read from the log, one record per platform axis.
+    Records(Vec<AlphaRecord<'a>>),
+    /// Solved from the accelerometer records (m/s², platform order, with their column names).
+    Array {
+        /// The accelerometer columns as named.
+        columns: Vec<&'a str>,
+        /// Their readings, m/s².
+        accel_m_s2: Vec<&'a [f64]>,
+    },
+}
+
+/// Where the angular acceleration came from (the Kalman filters).
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum AccelerationOrigin {
+    /// Columns of the log: (axis, column).
+    Records(Vec<(Axis, String)>),
+    /// The accelerometer array, least squares (the accelerometer columns).
+    Array(Vec<String>),
+}
+
+/// What went wrong filtering a log.
+#[derive(Debug, thiserror::Error)]
+pub enum LogFilterError {
+    /// The accelerometer array cannot be solved.
+    #[error("platform `{platform}`: {source}")]
+    Array {
+        /// The platform's name.
+        platform: String,
+        /// What the solver said.
+        source: RateFilterError,
+    },
+    /// `R` and `Q` cannot be had from the specifications.
+    #[error("R and Q from the specifications of platform `{platform}`: {source}")]
+    SpecNoise {
+        /// The platform's name.
+        platform: String,
+        /// Why not.
+        source: RateFilterError,
+    },
+    /// The filter of an axis does not build.
+    #[error("axis {axis}: {source}")]
+    Build {
+        /// The axis.
+        axis: Axis,
+        /// What the filter said.
+        source: RateFilterError,
+    },
+}
+
+/// What to filter and how.
+#[derive(Clone, Debug)]
+pub struct LogFilterInput<'a> {
+    /// The platform, at the log's sample rate (its specs give `R`, `Q` and the static test).
+    pub platform: &'a Platform,
+    /// The filter (the platform's `[filter]` table gives its other settings).
+    pub kind: FilterKind,
+    /// The gyro of every platform axis.
+    pub gyros: &'a [GyroRecord<'a>],
+    /// The angular acceleration (the Kalman filters).
+    pub acceleration: Acceleration<'a>,
+    /// Where `R` and `Q` come from (the Kalman filters).
+    pub noise: NoiseOrigin,
+    /// Whether to make the data of the report's figures.
+    pub figures: bool,
+}
+
+/// Results of one axis.
+#[derive(Debug, Clone, Serialize)]
+pub struct AxisFiltered {
+    /// The axis.
+    pub axis: Axis,
+    /// The gyro column read.
+    pub gyro_column: String,
+    /// The output column written, with its unit (see [`output_name`]).
+    pub output_column: String,
+    /// The filter on this axis, in words.
+    pub filter: String,
+    /// `R`, (°/s)² (physical reading only).
+    pub r_deg2_s2: Option<f64>,
+    /// `Q`, (°/s²)² (physical reading only).
+    pub q_deg2_s4: Option<f64>,
+    /// Steady-state gain of a Kalman filter.
+    pub steady_gain: Option<f64>,
+    /// Its crossover `−ln(1 − K)/(2πT)`, Hz.
+    pub crossover_hz: Option<f64>,
+    /// Gyro samples that were missing (NaN, or filled gaps).
+    pub missing_gyro: u32,
+    /// Angular-acceleration samples that were missing.
+    pub missing_accel: u32,
+    /// Gyro samples rejected by the innovation gate (faults).
+    pub rejected: u32,
+    /// The bias-aware filter's final estimate of the angular-acceleration bias, °/s².
+    pub final_bias_deg_s2: Option<f64>,
+    /// Whether this axis's input looks static: its detrended RMS within 3 × the gyro's
+    /// specified per-sample σ (the noise levels are then the sensor's noise).
+    pub static_ish: bool,
+    /// The input's noise level `RMS/√(fs/2)` after the first second, °/s/√Hz.
+    pub input_level_deg_s_rt_hz: Option<f64>,
+    /// The output's noise level, °/s/√Hz.
+    pub output_level_deg_s_rt_hz: Option<f64>,
+    /// Output level over input level.
+    pub level_ratio: Option<f64>,
+    /// The input's RMS about its mean, °/s.
+    pub input_rms_deg_s: Option<f64>,
+    /// The output's RMS about its mean, °/s.
+    pub output_rms_deg_s: Option<f64>,
+}
+
+/// The figures' data, made with the result (the report draws, it does not compute).
+#[derive(Debug, Clone, Default)]
+pub struct FilterFigures {
+    /// Time of the excerpt, s.
+    pub excerpt_time_s: Vec<f64>,
+    /// Per axis: (axis, input °/s, output °/s) over the excerpt.
+    pub excerpt: Vec<(Axis, Vec<f64>, Vec<f64>)>,
+    /// Per axis: the spectra of input and output.
+    pub spectra: Vec<AxisSpectrum>,
+    /// Frequencies of the Bode plot, Hz.
+    pub bode_freq_hz: Vec<f64>,
+    /// Gain of the gyro path of the first axis's filter, dB.
+    pub bode_gain_db: Vec<f64>,
+    /// Its phase, °.
+    pub bode_phase_deg: Vec<f64>,
+    /// Filter label of the Bode curve.
+    pub bode_label: String,
+}
+
+/// Amplitude spectral densities of one axis's input and output.
+#[derive(Debug, Clone)]
+pub struct AxisSpectrum {
+    /// The axis.
+    pub axis: Axis,
+    /// Frequencies, Hz.
+    pub frequency_hz: Vec<f64>,
+    /// The input gyro's ASD, °/s/√Hz.
+    pub input_asd_deg_s_rt_hz: Vec<f64>,
+    /// The output's ASD, °/s/√Hz.
+    pub output_asd_deg_s_rt_hz: Vec<f64>,
+}
+
+/// A filtered log.
+#[derive(Debug, Clone)]
+pub struct FilteredLog {
+    /// The filter.
+    pub kind: FilterKind,
+    /// Where `R` and `Q` came from (the Kalman filters).
+    pub noise: Option<NoiseOrigin>,
+    /// Where the angular acceleration came from (the Kalman filters).
+    pub acceleration: Option<AccelerationOrigin>,
+    /// Sample rate, Hz.
+    pub sample_rate_hz: f64,
+    /// Whether the input of every axis looks static ([`AxisFiltered::static_ish`]).
+    pub static_ish: bool,
+    /// Per axis, in the order of the gyros given.
+    pub axes: Vec<AxisFiltered>,
+    /// Remarks (an input that is not static).
+    pub notes: Vec<String>,
+    /// The angular acceleration solved from the array, rad/s², per axis (empty otherwise).
+    pub alpha_from_array_rad_s2: Vec<(Axis, Vec<f64>)>,
+    /// The filtered rate of every axis, rad/s.
+    pub outputs_rad_s: Vec<Vec<f64>>,
+    /// The report's figures, when asked for.
+    pub figures: Option<FilterFigures>,
+}
+
+/// The filter kind's name in columns and results (`kalman`, `bias-aware`, `butterworth`,
+/// `pt1`, `none`).
+pub fn kind_name(kind: FilterKind) -> &'static str {
+    match kind {
+        FilterKind::Kalman => "kalman",
+        FilterKind::BiasAware => "bias-aware",
+        FilterKind::Butterworth => "butterworth",
+        FilterKind::Pt1 => "pt1",
+        FilterKind::None => "none",
+    }
+}
+
+/// Whether the filter fuses angular acceleration.
+pub fn needs_acceleration(kind: FilterKind) -> bool {
+    matches!(kind, FilterKind::Kalman | FilterKind::BiasAware)
+}
+
+/// The name of the output record of `kind` on `axis`: `rate_kalman_x`, `rate_bias_aware_x`,
+/// `rate_butterworth_x`, `rate_pt1_x`, `rate_raw_x`.
+pub fn output_name(kind: FilterKind, axis: Axis) -> String {
+    let k = match kind {
+        FilterKind::None => "raw",
+        FilterKind::BiasAware => "bias_aware",
+        k => kind_name(k),
+    };
+    format!("rate_{k}_{axis}")
+}
+
+/// The finite samples after the start-up (the first second, at most a quarter of the record).
+fn settled(x: &[f64], fs: f64) -> Vec<f64> {
+    let skip = (fs as usize).min(x.len() / 4);
+    x[skip..]
+        .iter()
+        .copied()
+        .filter(|v| v.is_finite())
+        .collect()
+}
+
+/// Filters a log (see the module docs).
+pub fn filter_log(input: &LogFilterInput<'_>) -> Result<FilteredLog, LogFilterError> {
+    let platform = input.platform;
+    let fs = platform.sample_rate_hz;
+    let kalman = needs_acceleration(input.kind);
+    let gyro_cols: Vec<(Axis, &[f64])> =
+        input.gyros.iter().map(|g| (g.axis, g.rate_rad_s)).collect();
+
+    // The angular acceleration per axis, and where it came from.
+    let mut alpha_from_array = Vec::new();
+    let acceleration = match (&input.acceleration, kalman) {
+        (_, false) | (Acceleration::None, true) => None,
+        (Acceleration::Records(records), true) => Some(AccelerationOrigin::Records(
+            records
+                .iter()
+                .map(|r| (r.axis, r.column.to_string()))
+                .collect(),
+        )),
+        (
+            Acceleration::Array {
+                columns,
+                accel_m_s2,
+            },
+            true,
+        ) => {
+            alpha_from_array = rate_filter::angular_acceleration(platform, accel_m_s2, &gyro_cols)
+                .map_err(|source| LogFilterError::Array {
+                    platform: platform.name.clone(),
+                    source,
+                })?;
+            Some(AccelerationOrigin::Array(
+                columns.iter().map(|c| c.to_string()).collect(),
+            ))
+        }
+    };
+    let alpha_of = |axis: Axis| -> &[f64] {
+        match &input.acceleration {
+            _ if !kalman => &[],
+            Acceleration::Records(records) => records
+                .iter()
+                .find(|r| r.axis == axis)
+                .map_or(&[], |r| r.alpha_rad_s2),
+            _ => alpha_from_array
+                .iter()
+                .find(|(a, _)| *a == axis)
+                .map_or(&[], |(_, v)| v.as_slice()),
+        }
+    };
+
+    // R and Q per axis.
+    let noise = if kalman {
+        input.noise.axis_noise(platform)?
+    } else {
+        Vec::new()
+    };
+    let paper_literal = kalman && input.noise.is_paper_literal();
+
+    let mut settings = platform.filter;
+    settings.kind = input.kind;
+    let mut axes = Vec::new();
+    let mut outputs = Vec::new();
+    let mut built = Vec::new();
+    for g in input.gyros {
+        let axis = g.axis;
+        let axis_noise = noise.iter().find(|n| n.axis == axis).copied();
+        settings.noise = match (paper_literal, axis_noise) {
+            (true, _) => NoiseSource::PaperLiteral,
+            (false, Some(n)) => NoiseSource::Explicit {
+                r_rad2_s2: n.r_rad2_s2,
+                q_rad2_s4: n.q_rad2_s4,
+            },
+            (false, None) => NoiseSource::Specs,
+        };
+        let unset = AxisNoise {
+            axis,
+            r_rad2_s2: 0.0,
+            q_rad2_s4: 0.0,
+        };
+        let spec = RateFilterSpec::from_settings(&settings, &axis_noise.unwrap_or(unset), fs);
+        let filter = spec
+            .build(fs)
+            .map_err(|source| LogFilterError::Build { axis, source })?;
+        let run = filter.run(g.rate_rad_s, alpha_of(axis));
+        let gain = filter.steady_gain().map(|k| k[0]);
+        let physical = kalman && !paper_literal;
+        let mut result = AxisFiltered {
+            axis,
+            gyro_column: g.column.to_string(),
+            output_column: format!("{}[deg/s]", output_name(input.kind, axis)),
+            filter: spec.label(),
+            r_deg2_s2: axis_noise
+                .filter(|_| physical)
+                .map(|n| n.r_rad2_s2 * DEG_PER_RAD * DEG_PER_RAD),
+            q_deg2_s4: axis_noise
+                .filter(|_| physical)
+                .map(|n| n.q_rad2_s4 * DEG_PER_RAD * DEG_PER_RAD),
+            steady_gain: gain,
+            crossover_hz: gain.map(|k| -(1.0 - k).ln() * fs / std::f64::consts::TAU),
+            missing_gyro: if kalman {
+                run.missing_gyro
+            } else {
+                g.rate_rad_s.iter().filter(|v| !v.is_finite()).count() as u32
+            },
+            missing_accel: run.missing_accel,
+            rejected: run.rejected,
+            final_bias_deg_s2: run.final_bias_rad_s2.map(|b| b * DEG_PER_RAD),
+            static_ish: false,
+            input_level_deg_s_rt_hz: None,
+            output_level_deg_s_rt_hz: None,
+            level_ratio: None,
+            input_rms_deg_s: None,
+            output_rms_deg_s: None,
+        };
+        set_levels(&mut result, platform, g.rate_rad_s, &run.rate_rad_s);
+        axes.push(result);
+        outputs.push(run.rate_rad_s);
+        built.push(filter);
+    }
+
+    let static_ish = axes.iter().all(|a| a.static_ish);
+    let mut notes = Vec::new();
+    if !static_ish {
+        let moving: Vec<String> = axes
+            .iter()
+            .filter(|a| !a.static_ish)
+            .map(|a| a.axis.to_string())
+            .collect();
+        notes.push(format!(
+            "the input of axis {} is not static (it varies more than 3 × the gyro's specified noise): its levels measure motion as well as noise",
+            moving.join(", ")
+        ));
+    }
+    let figures = input
+        .figures
+        .then(|| figures(&axes, &gyro_cols, &outputs, &built, fs));
+    Ok(FilteredLog {
+        kind: input.kind,
+        noise: kalman.then(|| input.noise.clone()),
+        acceleration,
+        sample_rate_hz: fs,
+        static_ish,
+        axes,
+        notes,
+        alpha_from_array_rad_s2: alpha_from_array,
+        outputs_rad_s: outputs,
+        figures,
+    })
+}
+
+/// The noise levels of an axis's input and output after the start-up, and whether the input
+/// is static against the gyro's specified noise.
+fn set_levels(a: &mut AxisFiltered, platform: &Platform, gyro: &[f64], output: &[f64]) {
+    let fs = platform.sample_rate_hz;
+    let input_settled = settled(gyro, fs);
+    let level = |x: &[f64]| levels::summary(x, fs).ok();
+    let (li, lo) = (level(&input_settled), level(&settled(output, fs)));
+    let sigma = platform
+        .gyro_on(a.axis)
+        .map(|g| g.white_noise_variance_rad2_s2(fs).sqrt())
+        .unwrap_or(0.0);
+    let detrended_rms = mean_square(&detrended(&input_settled)).sqrt();
+    a.static_ish = sigma > 0.0 && detrended_rms <= 3.0 * sigma;
+    a.input_level_deg_s_rt_hz = li.as_ref().map(|s| s.paper_level_per_rt_hz * DEG_PER_RAD);
+    a.output_level_deg_s_rt_hz = lo.as_ref().map(|s| s.paper_level_per_rt_hz * DEG_PER_RAD);
+    a.level_ratio = li
+        .as_ref()
+        .zip(lo.as_ref())
+        .map(|(i, o)| o.paper_level_per_rt_hz / i.paper_level_per_rt_hz);
+    a.input_rms_deg_s = li.as_ref().map(|s| s.rms * DEG_PER_RAD);
+    a.output_rms_deg_s = lo.as_ref().map(|s| s.rms * DEG_PER_RAD);
+}
+
+/// The data of the report's figures: two seconds after the start-up second, the spectra of
+/// input and output (Welch, periodic Hann, 50 % overlap, after the start-up), and the gyro
+/// path's response of the first axis's filter from 0.1 Hz to 0.49·fs.
+fn figures(
+    axes: &[AxisFiltered],
+    gyros: &[(Axis, &[f64])],
+    outputs: &[Vec<f64>],
+    filters: &[AxisFilter],
+    fs: f64,
+) -> FilterFigures {
+    let n = gyros.first().map(|g| g.1.len()).unwrap_or(0);
+    let skip = (fs as usize).min(n / 4);
+    let m = ((2.0 * fs) as usize).min(n - skip);
+    let mut p = FilterFigures {
+        excerpt_time_s: (0..m).map(|k| (skip + k) as f64 / fs).collect(),
+        ..FilterFigures::default()
+    };
+    let deg = |v: &[f64]| v.iter().map(|x| x * DEG_PER_RAD).collect::<Vec<f64>>();
+    for ((axis, g), out) in gyros.iter().zip(outputs) {
+        p.excerpt
+            .push((*axis, deg(&g[skip..skip + m]), deg(&out[skip..skip + m])));
+        let (gi, go) = (settled(g, fs), settled(out, fs));
+        if gi.len() >= 64 && go.len() >= 64 {
+            let nperseg = ((fs * 4.0) as usize)
+                .next_power_of_two()
+                .min((gi.len() / 4).next_power_of_two())
+                .max(64)
+                .min(gi.len().min(go.len()));
+            let cfg = WelchConfig {
+                nperseg: Some(nperseg),
+                ..WelchConfig::default()
+            };
+            if let (Ok(si), Ok(so)) = (
+                psd::welch(&gi, fs, &cfg, &NoProgress),
+                psd::welch(&go, fs, &cfg, &NoProgress),
+            ) {
+                let asd = |s: &psd::Spectrum| {
+                    s.power
+                        .iter()
+                        .skip(1)
+                        .map(|v| v.sqrt() * DEG_PER_RAD)
+                        .collect::<Vec<f64>>()
+                };
+                p.spectra.push(AxisSpectrum {
+                    axis: *axis,
+                    frequency_hz: si.frequency_hz.iter().skip(1).copied().collect(),
+                    input_asd_deg_s_rt_hz: asd(&si),
+                    output_asd_deg_s_rt_hz: asd(&so),
+                });
+            }
+        }
+    }
+    if let (Some(f), Some(a)) = (filters.first(), axes.first()) {
+        let lo: f64 = 0.1;
+        let hi = 0.49 * fs;
+        let k = 240;
+        p.bode_freq_hz = (0..k)
+            .map(|i| lo * (hi / lo).powf(i as f64 / (k - 1) as f64))
+            .collect();
+        for &freq in &p.bode_freq_hz {
+            let resp = f.gyro_response(freq);
+            p.bode_gain_db.push(20.0 * resp.gain.log10());
+            p.bode_phase_deg.push(resp.phase_rad * DEG_PER_RAD);
+        }
+        p.bode_label = format!("{} (axis {})", a.filter, a.axis);
+    }
+    p
+}

@@ -1,0 +1,158 @@
+//! The results as a command hands them to its exporters, when the analysis result needs the
+//! command's context beside it: the log it read (name, samples, time report) and the files it
+//! wrote. Each struct is also the command's JSON (`--json`, `results.json`): keys carry their
+//! units.
+
+use gyroaid_analysis::log_filter::{
+    AccelerationOrigin, AxisFiltered, FilteredLog, NoiseOrigin, kind_name,
+};
+use gyroaid_analysis::platform::NoiseSource;
+use gyroaid_analysis::tune::{AxisTune, QSource, Tuning};
+use serde::Serialize;
+
+use crate::io::{Table, TimeReport};
+
+/// The result of `gyroaid filter`.
+#[derive(Debug, Clone, Serialize)]
+pub struct FilterResult {
+    /// The log.
+    pub input: String,
+    /// The platform's name.
+    pub platform: String,
+    /// The filter kind (`kalman`, `bias-aware`, `butterworth`, `pt1`, `none`).
+    pub kind: String,
+    /// Where `R` and `Q` came from (Kalman filters).
+    pub noise_source: Option<String>,
+    /// Where the angular acceleration came from (Kalman filters).
+    pub acceleration_source: Option<String>,
+    /// Sample rate, Hz.
+    pub sample_rate_hz: f64,
+    /// Rows written.
+    pub samples: usize,
+    /// Duration, s.
+    pub duration_s: f64,
+    /// What the time check found and did.
+    pub time_report: TimeReport,
+    /// Whether the input of every axis looks static (detrended RMS within 3 × the gyro's
+    /// specified per-sample σ): the noise levels are then the sensor's noise.
+    pub static_ish: bool,
+    /// Per axis.
+    pub axes: Vec<AxisFiltered>,
+    /// The CSV written.
+    pub out: String,
+    /// The report written.
+    pub report: Option<String>,
+    /// Remarks and warnings.
+    pub notes: Vec<String>,
+}
+
+impl FilterResult {
+    /// The filtered log `log` of `table` (read from `input` on `platform`), written to `out`
+    /// (and `report`); `notes` of the reading come before the analysis's.
+    pub fn new(
+        log: &FilteredLog,
+        table: &Table,
+        platform: &str,
+        out: String,
+        report: Option<String>,
+        mut notes: Vec<String>,
+    ) -> Self {
+        notes.extend(log.notes.iter().cloned());
+        FilterResult {
+            input: table.source.clone(),
+            platform: platform.to_string(),
+            kind: kind_name(log.kind).into(),
+            noise_source: log.noise.as_ref().map(describe_noise),
+            acceleration_source: log.acceleration.as_ref().map(describe_acceleration),
+            sample_rate_hz: log.sample_rate_hz,
+            samples: table.len(),
+            duration_s: table.duration_s(),
+            time_report: table.time_report.clone(),
+            static_ish: log.static_ish,
+            axes: log.axes.clone(),
+            out,
+            report,
+            notes,
+        }
+    }
+}
+
+/// Where `R` and `Q` came from, in the words of the command line.
+pub fn describe_noise(origin: &NoiseOrigin) -> String {
+    match origin {
+        NoiseOrigin::Given { .. } => "flags --r-deg2-s2, --q-deg2-s4".into(),
+        NoiseOrigin::PaperLiteral | NoiseOrigin::Platform(NoiseSource::PaperLiteral) => {
+            "paper-literal: R = 35, Q = 0.3 per step, Γ = 1".into()
+        }
+        NoiseOrigin::Measured { log, q_source, .. } => {
+            format!("measured on the static log {log} (R from the gyro, Q from the {q_source})")
+        }
+        NoiseOrigin::Platform(NoiseSource::Specs) => "the platform's specifications".into(),
+        NoiseOrigin::Platform(NoiseSource::Explicit { .. }) => {
+            "the platform file's [filter] r_deg2_s2, q_deg2_s4".into()
+        }
+    }
+}
+
+/// Where the angular acceleration came from, in words.
+pub fn describe_acceleration(origin: &AccelerationOrigin) -> String {
+    match origin {
+        AccelerationOrigin::Records(columns) => format!(
+            "columns {}",
+            columns
+                .iter()
+                .map(|(a, c)| format!("{a}: {c}"))
+                .collect::<Vec<_>>()
+                .join(", ")
+        ),
+        AccelerationOrigin::Array(columns) => format!(
+            "accelerometer array ({}), least squares, centripetal term from the gyros",
+            columns.join(", ")
+        ),
+    }
+}
+
+/// The result of `gyroaid tune`.
+#[derive(Debug, Clone, Serialize)]
+pub struct TuneResult {
+    /// The log.
+    pub input: String,
+    /// The platform's name.
+    pub platform: String,
+    /// The log's sample rate, Hz.
+    pub sample_rate_hz: f64,
+    /// Samples used.
+    pub samples: usize,
+    /// Duration of the log, s.
+    pub duration_s: f64,
+    /// What the time check found.
+    pub time_report: TimeReport,
+    /// Where `Q` came from: `"accelerometers"` or `"specs"`.
+    pub q_source: QSource,
+    /// Per axis.
+    pub axes: Vec<AxisTune>,
+    /// The `[filter]` table to paste into the platform file (mean over the axes).
+    pub filter_toml: String,
+    /// Warnings and remarks.
+    pub notes: Vec<String>,
+}
+
+impl TuneResult {
+    /// The tuning of `table` on `platform`; `notes` of the reading come before the
+    /// analysis's.
+    pub fn new(tuning: &Tuning, table: &Table, platform: &str, mut notes: Vec<String>) -> Self {
+        notes.extend(tuning.notes.iter().cloned());
+        TuneResult {
+            input: table.source.clone(),
+            platform: platform.to_string(),
+            sample_rate_hz: tuning.sample_rate_hz,
+            samples: table.len(),
+            duration_s: table.duration_s(),
+            time_report: table.time_report.clone(),
+            q_source: tuning.q_source,
+            axes: tuning.axes.clone(),
+            filter_toml: super::toml::filter_table(tuning, &table.source),
+            notes,
+        }
+    }
+}
