@@ -7,6 +7,7 @@
 pub mod allan;
 pub mod array_eval;
 pub mod calibrate;
+pub mod column_noise;
 pub mod convert;
 pub mod delay;
 pub mod faults;

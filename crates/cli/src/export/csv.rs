@@ -5,6 +5,10 @@ use std::io::{self, Write};
 
 use gyroaid_analysis::log_filter::{FilteredLog, output_name};
 
+use super::results::NoiseResult;
+
+use crate::io::OutputError;
+use crate::io::atomic::OutputDir;
 use crate::io::csv_out::{CsvColumn, check_columns, write_csv};
 use crate::io::{Quantity, Table, Unit};
 
@@ -41,4 +45,67 @@ pub fn filtered_log(w: &mut dyn Write, table: &Table, log: &FilteredLog) -> io::
     }
     check_columns(&csv).map_err(io::Error::other)?;
     write_csv(w, &csv)
+}
+
+/// `"gyro_x[deg/s]"` → `"gyro_x"` for CSV column names (letters, digits, `_`).
+fn ident(name: &str) -> String {
+    let s: String = name
+        .chars()
+        .map(|c| if c.is_ascii_alphanumeric() { c } else { '_' })
+        .collect();
+    s.trim_matches('_').to_string()
+}
+
+/// `gyroaid noise`'s `psd.csv`: `frequency[Hz]`, then `psd_<col>[deg^2/s^2/Hz]` and
+/// `asd_<col>[deg/s/rtHz]` per column.
+pub fn noise_psd(out: &mut OutputDir, r: &NoiseResult) -> Result<(), OutputError> {
+    let first = &r.columns[0].spectrum;
+    let mut headers = vec!["frequency[Hz]".to_string()];
+    let mut cols: Vec<&[f64]> = vec![&first.frequency_hz];
+    for c in &r.columns {
+        headers.push(format!("psd_{}[deg^2/s^2/Hz]", ident(&c.column)));
+        cols.push(&c.spectrum.psd_deg2_s2_hz);
+        headers.push(format!("asd_{}[deg/s/rtHz]", ident(&c.column)));
+        cols.push(&c.spectrum.asd_deg_s_rt_hz);
+    }
+    out.write_columns("psd.csv", &headers, &cols)?;
+    Ok(())
+}
+
+/// `gyroaid noise`'s `adev.csv`: `tau[s],m,n`, then per column the deviation, its interval
+/// and its EDF.
+pub fn noise_deviation(out: &mut OutputDir, r: &NoiseResult) -> Result<(), OutputError> {
+    let name = r.settings.kind.name();
+    let pts = &r.columns[0].deviation;
+    let tau: Vec<f64> = pts.iter().map(|p| p.tau_s).collect();
+    let m: Vec<f64> = pts.iter().map(|p| p.m as f64).collect();
+    let n: Vec<f64> = pts.iter().map(|p| p.n as f64).collect();
+    let mut owned: Vec<Vec<f64>> = Vec::new();
+    let mut headers = vec!["tau[s]".to_string(), "m".into(), "n".into()];
+    for c in &r.columns {
+        let id = ident(&c.column);
+        let nan = f64::NAN;
+        owned.push(c.deviation.iter().map(|p| p.deviation_deg_s).collect());
+        owned.push(
+            c.deviation
+                .iter()
+                .map(|p| p.ci_low_deg_s.unwrap_or(nan))
+                .collect(),
+        );
+        owned.push(
+            c.deviation
+                .iter()
+                .map(|p| p.ci_high_deg_s.unwrap_or(nan))
+                .collect(),
+        );
+        owned.push(c.deviation.iter().map(|p| p.edf.unwrap_or(nan)).collect());
+        headers.push(format!("{id}_{name}[deg/s]"));
+        headers.push(format!("{id}_ci_low[deg/s]"));
+        headers.push(format!("{id}_ci_high[deg/s]"));
+        headers.push(format!("{id}_edf"));
+    }
+    let mut cols: Vec<&[f64]> = vec![&tau, &m, &n];
+    cols.extend(owned.iter().map(|v| v.as_slice()));
+    out.write_columns("adev.csv", &headers, &cols)?;
+    Ok(())
 }

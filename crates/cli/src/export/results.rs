@@ -3,6 +3,7 @@
 //! wrote. Each struct is also the command's JSON (`--json`, `results.json`): keys carry their
 //! units.
 
+use gyroaid_analysis::column_noise::{ColumnNoise, NoiseAnalysis, NoiseSettings};
 use gyroaid_analysis::log_filter::{
     AccelerationOrigin, AxisFiltered, FilteredLog, NoiseOrigin, kind_name,
 };
@@ -153,6 +154,41 @@ impl TuneResult {
             axes: tuning.axes.clone(),
             filter_toml: super::toml::filter_table(tuning, &table.source),
             notes,
+        }
+    }
+}
+
+/// The result of `gyroaid noise`.
+#[derive(Debug, Clone, Serialize)]
+pub struct NoiseResult {
+    /// The log as named.
+    pub source: String,
+    /// Samples per column.
+    pub samples: usize,
+    /// Sample rate used, Hz.
+    pub sample_rate_hz: f64,
+    /// Record length, s.
+    pub duration_s: f64,
+    /// What the time check found.
+    pub time_report: TimeReport,
+    /// The settings used.
+    pub settings: NoiseSettings,
+    /// One entry per analysed column.
+    pub columns: Vec<ColumnNoise>,
+}
+
+impl NoiseResult {
+    /// The analysis of the columns of `table`.
+    pub fn new(table: &Table, analysis: NoiseAnalysis) -> Self {
+        let n = table.len();
+        NoiseResult {
+            source: table.source.clone(),
+            samples: n,
+            sample_rate_hz: table.sample_rate_hz,
+            duration_s: n as f64 / table.sample_rate_hz,
+            time_report: table.time_report.clone(),
+            settings: analysis.settings,
+            columns: analysis.columns,
         }
     }
 }

@@ -1,7 +1,10 @@
 //! The terminal text of every command: the tables and summaries printed on standard output
 //! (or, when the data go there, on standard error), from the result models only.
 
-use super::results::{FilterResult, TuneResult};
+use gyroaid_analysis::column_noise::{ColumnNoise, TermOut, Terms};
+
+use super::results::{FilterResult, NoiseResult, TuneResult};
+use crate::report::format_sig;
 
 /// A number with `digits` decimals, `—` when absent.
 fn opt(v: Option<f64>, digits: usize) -> String {
@@ -127,5 +130,179 @@ pub fn tune(r: &TuneResult) -> String {
     }
     s.push_str("\n\nPaste into the platform file:\n\n");
     s.push_str(&r.filter_toml);
+    s
+}
+
+/// A number with 4 significant digits for the terminal (`—` when absent).
+fn sig4(v: f64) -> String {
+    format_sig(v, 4)
+}
+
+fn term_cell(t: &Option<TermOut>) -> String {
+    match t {
+        Some(t) => format!(
+            "{} ± {}",
+            sig4(t.value),
+            format_sig(t.uncertainty, 2)
+        ),
+        None => "—".to_string(),
+    }
+}
+
+fn tau_cell(t: &Option<TermOut>) -> String {
+    match t {
+        Some(t) if t.tau_min_s == t.tau_max_s => format!("τ = {} s", sig4(t.tau_min_s)),
+        Some(t) => format!("τ {}–{} s", sig4(t.tau_min_s), sig4(t.tau_max_s)),
+        None => String::new(),
+    }
+}
+
+/// `gyroaid noise`: one row per quantity, one column per analysed column.
+pub fn noise(r: &NoiseResult) -> String {
+    let mut rows: Vec<(String, String, Vec<String>)> = Vec::new();
+    let mut row = |label: &str, unit: &str, f: &dyn Fn(&ColumnNoise) -> String| {
+        rows.push((
+            label.to_string(),
+            unit.to_string(),
+            r.columns.iter().map(f).collect(),
+        ));
+    };
+    row("mean (bias)", "°/s", &|c| sig4(c.mean_deg_s));
+    row("RMS about the mean", "°/s", &|c| sig4(c.rms_deg_s));
+    row("paper level RMS/√(fs/2)", "°/s/√Hz", &|c| {
+        sig4(c.paper_level_deg_s_rt_hz)
+    });
+    let band = format!(
+        "density {}–{} Hz",
+        sig4(r.settings.band_hz[0]),
+        sig4(r.settings.band_hz[1])
+    );
+    row(&band, "°/s/√Hz", &|c| sig4(c.band_density_deg_s_rt_hz));
+    type Get = fn(&Terms) -> &Option<TermOut>;
+    let terms: [(&str, &str, Get); 6] = [
+        ("angle random walk N", "°/√h", |t| {
+            &t.angle_random_walk_deg_rt_h
+        }),
+        ("  as density √2·N", "°/s/√Hz", |t| {
+            &t.white_density_deg_s_rt_hz
+        }),
+        ("bias instability B", "°/h", |t| &t.bias_instability_deg_h),
+        ("rate random walk K", "°/h/√h", |t| {
+            &t.rate_random_walk_deg_h_rt_h
+        }),
+        ("quantization Q", "µrad", |t| &t.quantization_urad),
+        ("rate ramp R", "°/h²", |t| &t.rate_ramp_deg_h2),
+    ];
+    for (title, pick) in [
+        ("IEEE-952 slope-line readings", 0usize),
+        ("IEEE-952 weighted fit", 1usize),
+    ] {
+        rows.push((title.to_string(), String::new(), vec![]));
+        for (label, unit, get) in terms {
+            let term = |c: &ColumnNoise| -> Option<TermOut> {
+                let t = if pick == 0 {
+                    &c.slope_readings
+                } else {
+                    &c.fit.terms
+                };
+                *get(t)
+            };
+            if r.columns.iter().all(|c| term(c).is_none()) {
+                continue;
+            }
+            rows.push((
+                format!("  {label}"),
+                unit.to_string(),
+                r.columns.iter().map(|c| term_cell(&term(c))).collect(),
+            ));
+            if !label.starts_with(' ') {
+                rows.push((
+                    String::new(),
+                    String::new(),
+                    r.columns.iter().map(|c| tau_cell(&term(c))).collect(),
+                ));
+            }
+        }
+        if pick == 1 {
+            rows.push((
+                "  reduced χ²".into(),
+                String::new(),
+                r.columns
+                    .iter()
+                    .map(|c| format_sig(c.fit.reduced_chi2, 3))
+                    .collect(),
+            ));
+        }
+    }
+    rows.push((
+        "Kalman R = (√2·N)²·fs/2".into(),
+        "(°/s)²".into(),
+        r.columns
+            .iter()
+            .map(|c| {
+                c.filter_r
+                    .as_ref()
+                    .map(|f| format!("{} ({})", sig4(f.r_deg2_s2), f.from))
+                    .unwrap_or_else(|| "—".into())
+            })
+            .collect(),
+    ));
+    rows.push((
+        String::new(),
+        "(rad/s)²".into(),
+        r.columns
+            .iter()
+            .map(|c| {
+                c.filter_r
+                    .as_ref()
+                    .map(|f| sig4(f.r_rad2_s2))
+                    .unwrap_or_default()
+            })
+            .collect(),
+    ));
+
+    let width = |s: &str| s.chars().count();
+    let lw = rows.iter().map(|r| width(&r.0)).max().unwrap_or(0);
+    let uw = rows.iter().map(|r| width(&r.1)).max().unwrap_or(0);
+    let cw: Vec<usize> = (0..r.columns.len())
+        .map(|i| {
+            rows.iter()
+                .filter_map(|row| row.2.get(i).map(|s| width(s)))
+                .chain([width(&r.columns[i].column)])
+                .max()
+                .unwrap_or(0)
+        })
+        .collect();
+    let pad = |s: &str, w: usize| format!("{s}{}", " ".repeat(w.saturating_sub(width(s))));
+    let mut s = format!(
+        "Noise of {}: {} samples at {} Hz ({} s); Welch {} × {} samples ({} Hz bins); {} over {} τ\n\n",
+        r.source,
+        r.samples,
+        sig4(r.sample_rate_hz),
+        sig4(r.duration_s),
+        r.settings.segments,
+        r.settings.nperseg,
+        sig4(r.settings.resolution_hz),
+        r.settings.kind.name().to_ascii_uppercase(),
+        r.settings.taus
+    );
+    let mut head = format!("{}  {}", pad("", lw), pad("", uw));
+    for (i, c) in r.columns.iter().enumerate() {
+        head.push_str(&format!("  {}", pad(&c.column, cw[i])));
+    }
+    s.push_str(head.trim_end());
+    s.push('\n');
+    for (label, unit, cells) in &rows {
+        let mut line = format!("{}  {}", pad(label, lw), pad(unit, uw));
+        for (i, cell) in cells.iter().enumerate() {
+            line.push_str(&format!("  {}", pad(cell, cw[i])));
+        }
+        s.push_str(line.trim_end());
+        s.push('\n');
+    }
+    s.push_str(
+        "\nN is IEEE-952's coefficient (AVAR = N²/τ, ADEV(1 s) = N); the one-sided white density is √2·N. \
+         Terms come from the overlapping Allan deviation; uncertainties are 1 σ.\n\n",
+    );
     s
 }

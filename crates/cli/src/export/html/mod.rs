@@ -2,5 +2,7 @@
 //! one module per command's report.
 
 mod filter;
+mod noise;
 
 pub use filter::filter;
+pub use noise::noise;
