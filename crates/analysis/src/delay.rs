@@ -16,6 +16,11 @@
 //!
 //! For broadband signals [`cross_correlation_delay`] gives the lag of the cross-correlation
 //! peak, refined by a parabola through the three samples around it.
+//!
+//! [`measure`] does both for several signals behind one reference, at given frequencies or at
+//! the reference's dominant frequency ([`dominant_frequency`]: the Welch peak, interpolated,
+//! refined by maximizing the fitted sine's amplitude), as one result model
+//! ([`DelayMeasurement`], delays in ms).
 
 use serde::Serialize;
 
@@ -341,6 +346,260 @@ pub fn cross_correlation_delay(
         }
     }
     Ok(lag / sample_rate_hz)
+}
+
+/// The delays of several signals behind one reference: what `gyroaid delay` measures.
+#[derive(Debug, Clone, Serialize)]
+pub struct DelayMeasurement {
+    /// The dominant frequency found, when no frequencies were given.
+    pub auto_frequency: Option<AutoFrequency>,
+    /// One entry per signal.
+    pub signals: Vec<SignalDelay>,
+}
+
+/// The frequencies to measure at.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Frequencies {
+    /// These, Hz (each below the Nyquist frequency).
+    Given(Vec<f64>),
+    /// The reference's dominant frequency ([`dominant_frequency`]).
+    Dominant,
+}
+
+/// A signal by name.
+#[derive(Debug, Clone, Copy)]
+pub struct NamedSignal<'a> {
+    /// Its name (a column).
+    pub name: &'a str,
+    /// Its samples.
+    pub values: &'a [f64],
+}
+
+/// What went wrong measuring the delays.
+#[derive(Debug, thiserror::Error)]
+pub enum MeasureError {
+    /// No dominant frequency in the reference.
+    #[error("column {reference:?}: cannot find a dominant frequency: {why}")]
+    NoDominantFrequency {
+        /// The reference.
+        reference: String,
+        /// Why not.
+        why: String,
+    },
+    /// A sine-fit delay failed.
+    #[error("{signal:?} behind {reference:?} at {freq_hz} Hz: {source}")]
+    Delay {
+        /// The signal.
+        signal: String,
+        /// The reference.
+        reference: String,
+        /// The frequency, Hz.
+        freq_hz: f64,
+        /// What the fit said.
+        source: DelayError,
+    },
+    /// The cross-correlation failed.
+    #[error("cross-correlation of {signal:?} with {reference:?}: {source}")]
+    CrossCorrelation {
+        /// The signal.
+        signal: String,
+        /// The reference.
+        reference: String,
+        /// What it said.
+        source: DelayError,
+    },
+}
+
+/// Measures the delay and gain of every signal behind `reference` at the frequencies (sine
+/// fits over `segments` whole-cycle segments, [`delay_at`]) and the cross-correlation delay
+/// over ± `max_lag_s` (default: just under half a period of the lowest frequency, at most
+/// 0.5 s: a sine's correlation repeats every period).
+pub fn measure(
+    reference: NamedSignal<'_>,
+    signals: &[NamedSignal<'_>],
+    sample_rate_hz: f64,
+    frequencies: &Frequencies,
+    segments: usize,
+    max_lag_s: Option<f64>,
+) -> Result<DelayMeasurement, MeasureError> {
+    let fs = sample_rate_hz;
+    let (freqs, auto_frequency) = match frequencies {
+        Frequencies::Given(f) => (f.clone(), None),
+        Frequencies::Dominant => {
+            let a = dominant_frequency(reference.values, fs).map_err(|why| {
+                MeasureError::NoDominantFrequency {
+                    reference: reference.name.to_string(),
+                    why,
+                }
+            })?;
+            (vec![a.freq_hz], Some(a))
+        }
+    };
+    let f_min = freqs.iter().copied().fold(f64::INFINITY, f64::min);
+    let max_lag_s = max_lag_s.unwrap_or((0.49 / f_min).min(0.5));
+    let mut out = Vec::new();
+    for c in signals {
+        let mut at = Vec::new();
+        for &f in &freqs {
+            let d = delay_at(reference.values, c.values, fs, f, segments).map_err(|source| {
+                MeasureError::Delay {
+                    signal: c.name.to_string(),
+                    reference: reference.name.to_string(),
+                    freq_hz: f,
+                    source,
+                }
+            })?;
+            at.push(DelayPoint {
+                freq_hz: f,
+                delay_ms: d.delay_s * 1e3,
+                delay_std_error_ms: d.delay_std_error_s * 1e3,
+                phase_deg: d.phase_deg,
+                gain: d.gain,
+                gain_std_error: d.gain_std_error,
+                gain_db: 20.0 * d.gain.log10(),
+                segments: d.segments,
+            });
+        }
+        let xc = cross_correlation_delay(reference.values, c.values, fs, max_lag_s).map_err(
+            |source| MeasureError::CrossCorrelation {
+                signal: c.name.to_string(),
+                reference: reference.name.to_string(),
+                source,
+            },
+        )?;
+        out.push(SignalDelay {
+            signal: c.name.to_string(),
+            at,
+            cross_correlation_delay_ms: xc * 1e3,
+            max_lag_ms: max_lag_s * 1e3,
+        });
+    }
+    Ok(DelayMeasurement {
+        auto_frequency,
+        signals: out,
+    })
+}
+
+/// How `--auto` found its frequency.
+#[derive(Debug, Clone, Copy, Serialize)]
+pub struct AutoFrequency {
+    /// The frequency used, Hz (refined by the sine fit).
+    pub freq_hz: f64,
+    /// The peak of the reference's Welch spectrum, Hz (parabolic interpolation).
+    pub spectral_peak_hz: f64,
+    /// Bin width of that spectrum, Hz.
+    pub resolution_hz: f64,
+    /// Amplitude of the reference's sine at `freq_hz`, in the column's SI unit (rad/s).
+    pub reference_amplitude_si: f64,
+}
+
+/// The delays of one signal.
+#[derive(Debug, Clone, Serialize)]
+pub struct SignalDelay {
+    /// The signal column.
+    pub signal: String,
+    /// One entry per frequency.
+    pub at: Vec<DelayPoint>,
+    /// Lag of the cross-correlation peak, ms (positive: the signal lags).
+    pub cross_correlation_delay_ms: f64,
+    /// The lag range searched, ± ms.
+    pub max_lag_ms: f64,
+}
+
+/// Delay and gain at one frequency.
+#[derive(Debug, Clone, Copy, Serialize)]
+pub struct DelayPoint {
+    /// Frequency, Hz.
+    pub freq_hz: f64,
+    /// Delay of the signal behind the reference, ms (negative: it leads).
+    pub delay_ms: f64,
+    /// Standard error of the delay over the segments, ms.
+    pub delay_std_error_ms: f64,
+    /// Phase of the signal relative to the reference, deg (negative: lag).
+    pub phase_deg: f64,
+    /// Amplitude ratio signal / reference.
+    pub gain: f64,
+    /// Standard error of the gain.
+    pub gain_std_error: f64,
+    /// 20·log10 gain, dB.
+    pub gain_db: f64,
+    /// Segments behind the standard errors.
+    pub segments: usize,
+}
+
+/// The reference's dominant frequency: the peak of a Welch spectrum (Hann, the longest
+/// power-of-two segment giving 4 segments, at most 2¹⁸ samples), interpolated by a parabola
+/// through the log power of the three bins around it, then refined by a golden-section search
+/// over ± one bin for the largest fitted sine amplitude.
+pub fn dominant_frequency(x: &[f64], fs: f64) -> Result<AutoFrequency, String> {
+    let n = x.len();
+    if n < 64 {
+        return Err(format!("{n} samples are too few"));
+    }
+    let mut nperseg = 64usize;
+    while nperseg * 2 * 4 <= n && nperseg * 2 <= 1 << 18 {
+        nperseg *= 2;
+    }
+    let cfg = crate::psd::WelchConfig {
+        nperseg: Some(nperseg),
+        ..crate::psd::WelchConfig::default()
+    };
+    let s = crate::psd::welch(x, fs, &cfg, &crate::progress::NoProgress).map_err(|e| e.to_string())?;
+    let p = &s.power;
+    let k = (1..p.len().saturating_sub(1))
+        .max_by(|&a, &b| p[a].total_cmp(&p[b]))
+        .ok_or("the spectrum has too few bins")?;
+    if p[k] <= 0.0 {
+        return Err("the signal is constant".into());
+    }
+    let df = s.resolution_hz();
+    let (a, b, c) = (p[k - 1].ln(), p[k].ln(), p[k + 1].ln());
+    let denom = a - 2.0 * b + c;
+    let offset = if denom.abs() > 0.0 && denom.is_finite() {
+        (0.5 * (a - c) / denom).clamp(-0.5, 0.5)
+    } else {
+        0.0
+    };
+    let peak = (k as f64 + offset) * df;
+    let amplitude = |f: f64| {
+        sine_fit(x, fs, f)
+            .map(|s| s.amplitude)
+            .unwrap_or(0.0)
+    };
+    // Golden-section search for the largest amplitude within one bin of the peak.
+    let (mut lo, mut hi) = (
+        (peak - df).max(df * 0.25),
+        (peak + df).min(fs / 2.0 * 0.999),
+    );
+    let g = (5f64.sqrt() - 1.0) / 2.0;
+    let mut x1 = hi - g * (hi - lo);
+    let mut x2 = lo + g * (hi - lo);
+    let (mut f1, mut f2) = (amplitude(x1), amplitude(x2));
+    for _ in 0..40 {
+        if f1 > f2 {
+            hi = x2;
+            x2 = x1;
+            f2 = f1;
+            x1 = hi - g * (hi - lo);
+            f1 = amplitude(x1);
+        } else {
+            lo = x1;
+            x1 = x2;
+            f1 = f2;
+            x2 = lo + g * (hi - lo);
+            f2 = amplitude(x2);
+        }
+        if hi - lo < 1e-9 * peak.max(1e-9) {
+            break;
+        }
+    }
+    let freq_hz = 0.5 * (lo + hi);
+    Ok(AutoFrequency {
+        freq_hz,
+        spectral_peak_hz: peak,
+        resolution_hz: df,
+        reference_amplitude_si: amplitude(freq_hz),
+    })
 }
 
 #[cfg(test)]

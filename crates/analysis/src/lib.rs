@@ -11,6 +11,7 @@ pub mod column_noise;
 pub mod convert;
 pub mod delay;
 pub mod faults;
+pub mod filter_response;
 pub mod ieee952;
 pub mod levels;
 pub mod log_filter;

@@ -3,13 +3,14 @@
 
 use std::io::{self, Write};
 
+use gyroaid_analysis::filter_response::Responses;
 use gyroaid_analysis::log_filter::{FilteredLog, output_name};
 
-use super::results::NoiseResult;
+use super::results::{DelayResult, NoiseResult};
 
 use crate::io::OutputError;
 use crate::io::atomic::OutputDir;
-use crate::io::csv_out::{CsvColumn, check_columns, write_csv};
+use crate::io::csv_out::{CsvColumn, check_columns, format_f64, write_csv};
 use crate::io::{Quantity, Table, Unit};
 
 /// `gyroaid filter`'s log: `t[s]`, every column read (rates in deg/s, angular accelerations in
@@ -107,5 +108,90 @@ pub fn noise_deviation(out: &mut OutputDir, r: &NoiseResult) -> Result<(), Outpu
     let mut cols: Vec<&[f64]> = vec![&tau, &m, &n];
     cols.extend(owned.iter().map(|v| v.as_slice()));
     out.write_columns("adev.csv", &headers, &cols)?;
+    Ok(())
+}
+
+/// `gyroaid delay`'s `delay.csv`: one row per signal and frequency.
+pub fn delay(out: &mut OutputDir, r: &DelayResult) -> Result<(), OutputError> {
+    out.write("delay.csv", |w| {
+        writeln!(
+            w,
+            "signal,frequency[Hz],delay[ms],delay_std_error[ms],phase[deg],gain,gain_std_error,gain[dB],cross_correlation_delay[ms]"
+        )?;
+        let mut buf = ryu::Buffer::new();
+        for s in &r.signals {
+            for p in &s.at {
+                let mut line = format!("\"{}\"", s.signal.replace('"', "\"\""));
+                for v in [
+                    p.freq_hz,
+                    p.delay_ms,
+                    p.delay_std_error_ms,
+                    p.phase_deg,
+                    p.gain,
+                    p.gain_std_error,
+                    p.gain_db,
+                    s.cross_correlation_delay_ms,
+                ] {
+                    line.push(',');
+                    line.push_str(format_f64(&mut buf, v));
+                }
+                writeln!(w, "{line}")?;
+            }
+        }
+        Ok(())
+    })?;
+    Ok(())
+}
+
+/// `gyroaid response`'s `response.csv` (long form) and `bode.csv` (one gain and one phase
+/// column per filter and path).
+pub fn response(out: &mut OutputDir, r: &Responses) -> Result<(), OutputError> {
+    out.write("response.csv", |w| {
+        writeln!(
+            w,
+            "filter,path,frequency[Hz],gain,gain[dB],phase[deg],phase_delay[ms],group_delay[ms],accel_gain[s]"
+        )?;
+        let mut buf = ryu::Buffer::new();
+        for f in &r.filters {
+            for p in &f.paths {
+                for pt in &p.points {
+                    let mut line = format!("\"{}\",{}", f.spec.replace('"', "\"\""), p.path);
+                    for v in [
+                        pt.freq_hz,
+                        pt.gain,
+                        pt.gain_db,
+                        pt.phase_deg,
+                        pt.phase_delay_ms,
+                        pt.group_delay_ms,
+                        pt.accel_gain_s.unwrap_or(f64::NAN),
+                    ] {
+                        line.push(',');
+                        line.push_str(format_f64(&mut buf, v));
+                    }
+                    writeln!(w, "{line}")?;
+                }
+            }
+        }
+        Ok(())
+    })?;
+    // Also a wide table of the frequencies and each path's gain and phase for plotting tools.
+    let freqs: Vec<f64> = r.filters[0].paths[0]
+        .points
+        .iter()
+        .map(|p| p.freq_hz)
+        .collect();
+    let mut headers = vec!["frequency[Hz]".to_string()];
+    let mut owned = Vec::new();
+    for (i, f) in r.filters.iter().enumerate() {
+        for p in &f.paths {
+            headers.push(format!("f{}_{}_gain[dB]", i + 1, p.path));
+            owned.push(p.points.iter().map(|x| x.gain_db).collect::<Vec<f64>>());
+            headers.push(format!("f{}_{}_phase[deg]", i + 1, p.path));
+            owned.push(p.points.iter().map(|x| x.phase_deg).collect::<Vec<f64>>());
+        }
+    }
+    let mut cols: Vec<&[f64]> = vec![&freqs];
+    cols.extend(owned.iter().map(|v| v.as_slice()));
+    out.write_columns("bode.csv", &headers, &cols)?;
     Ok(())
 }

@@ -4,6 +4,7 @@
 //! units.
 
 use gyroaid_analysis::column_noise::{ColumnNoise, NoiseAnalysis, NoiseSettings};
+use gyroaid_analysis::delay::{AutoFrequency, DelayMeasurement, SignalDelay};
 use gyroaid_analysis::log_filter::{
     AccelerationOrigin, AxisFiltered, FilteredLog, NoiseOrigin, kind_name,
 };
@@ -189,6 +190,40 @@ impl NoiseResult {
             time_report: table.time_report.clone(),
             settings: analysis.settings,
             columns: analysis.columns,
+        }
+    }
+}
+
+/// The result of `gyroaid delay`.
+#[derive(Debug, Clone, Serialize)]
+pub struct DelayResult {
+    /// The log as named.
+    pub source: String,
+    /// Samples per column.
+    pub samples: usize,
+    /// Sample rate used, Hz.
+    pub sample_rate_hz: f64,
+    /// What the time check found.
+    pub time_report: TimeReport,
+    /// The reference column.
+    pub reference: String,
+    /// The dominant frequency found with `--auto`.
+    pub auto_frequency: Option<AutoFrequency>,
+    /// One entry per signal column.
+    pub signals: Vec<SignalDelay>,
+}
+
+impl DelayResult {
+    /// The delays measured on `table` (its first column the reference).
+    pub fn new(table: &Table, measured: DelayMeasurement) -> Self {
+        DelayResult {
+            source: table.source.clone(),
+            samples: table.len(),
+            sample_rate_hz: table.sample_rate_hz,
+            time_report: table.time_report.clone(),
+            reference: table.columns[0].name.clone(),
+            auto_frequency: measured.auto_frequency,
+            signals: measured.signals,
         }
     }
 }

@@ -2,8 +2,9 @@
 //! (or, when the data go there, on standard error), from the result models only.
 
 use gyroaid_analysis::column_noise::{ColumnNoise, TermOut, Terms};
+use gyroaid_analysis::filter_response::Responses;
 
-use super::results::{FilterResult, NoiseResult, TuneResult};
+use super::results::{DelayResult, FilterResult, NoiseResult, TuneResult};
 use crate::report::format_sig;
 
 /// A number with `digits` decimals, `—` when absent.
@@ -304,5 +305,100 @@ pub fn noise(r: &NoiseResult) -> String {
         "\nN is IEEE-952's coefficient (AVAR = N²/τ, ADEV(1 s) = N); the one-sided white density is √2·N. \
          Terms come from the overlapping Allan deviation; uncertainties are 1 σ.\n\n",
     );
+    s
+}
+
+/// `gyroaid delay`: per signal and frequency the delay, phase and gain with their standard
+/// errors, and the cross-correlation delays.
+pub fn delay(r: &DelayResult) -> String {
+    let mut s = format!(
+        "Delay behind {} in {}: {} samples at {} Hz\n",
+        r.reference,
+        r.source,
+        r.samples,
+        format_sig(r.sample_rate_hz, 6)
+    );
+    if let Some(a) = &r.auto_frequency {
+        s.push_str(&format!(
+            "Dominant frequency of {}: {:.6} Hz (spectral peak {:.4} Hz, bins of {:.4} Hz)\n",
+            r.reference, a.freq_hz, a.spectral_peak_hz, a.resolution_hz
+        ));
+    }
+    let w = r
+        .signals
+        .iter()
+        .map(|x| x.signal.chars().count())
+        .chain([6])
+        .max()
+        .unwrap_or(6);
+    s.push_str(&format!(
+        "\n  {:<w$}  {:>10}  {:>18}  {:>10}  {:>18}\n",
+        "signal", "f [Hz]", "delay [ms]", "phase [°]", "gain"
+    ));
+    for sig in &r.signals {
+        for p in &sig.at {
+            s.push_str(&format!(
+                "  {:<w$}  {:>10}  {:>9.4} ± {:<6.4}  {:>10.3}  {:>8.5} ± {:<7.5}\n",
+                sig.signal,
+                format_sig(p.freq_hz, 6),
+                p.delay_ms,
+                p.delay_std_error_ms,
+                p.phase_deg,
+                p.gain,
+                p.gain_std_error
+            ));
+        }
+    }
+    s.push('\n');
+    for sig in &r.signals {
+        s.push_str(&format!(
+            "  {:<w$}  cross-correlation delay {:.4} ms (lags searched ± {:.1} ms)\n",
+            sig.signal, sig.cross_correlation_delay_ms, sig.max_lag_ms
+        ));
+    }
+    s.push_str(
+        "\nPositive delay: the signal comes out later than the reference. ± are standard errors over whole-cycle segments.\n",
+    );
+    s
+}
+
+/// `gyroaid response`: per filter and path, the response at each frequency.
+pub fn response(r: &Responses) -> String {
+    let mut s = format!("Frequency response at {} Hz\n", r.sample_rate_hz);
+    for f in &r.filters {
+        s.push_str(&format!("\n{} (--filter {})", f.label, f.spec));
+        if let Some(k) = f.steady_gain {
+            s.push_str(&format!(
+                "; steady-state gain K = {:.5}{}",
+                k[0],
+                f.crossover_hz
+                    .map(|c| format!(", crossover K·fs/2π ≈ {c:.2} Hz"))
+                    .unwrap_or_default()
+            ));
+        }
+        s.push('\n');
+        if let Some(src) = &f.noise_source {
+            s.push_str(&format!("  R, Q from {src}\n"));
+        }
+        for p in &f.paths {
+            s.push_str(&format!("  {}: {}\n", p.path, p.description));
+            s.push_str(&format!(
+                "  {:>10} {:>10} {:>9} {:>10} {:>12} {:>12}\n",
+                "f [Hz]", "gain", "gain [dB]", "phase [°]", "phase [ms]", "group [ms]"
+            ));
+            for pt in &p.points {
+                s.push_str(&format!(
+                    "  {:>10} {:>10.5} {:>9.3} {:>10.3} {:>12.4} {:>12.4}\n",
+                    format_sig(pt.freq_hz, 4),
+                    pt.gain,
+                    pt.gain_db,
+                    pt.phase_deg,
+                    pt.phase_delay_ms,
+                    pt.group_delay_ms
+                ));
+            }
+        }
+    }
+    s.push_str("\nphase = phase delay −φ/(2πf); group = group delay −dφ/dω; positive numbers are delays.\n");
     s
 }

@@ -3,6 +3,8 @@
 
 mod filter;
 mod noise;
+mod response;
 
 pub use filter::filter;
 pub use noise::noise;
+pub use response::response;

@@ -1,0 +1,265 @@
+//! The analytic frequency response of rate filters — gain, phase, phase delay and group
+//! delay at chosen frequencies — from the core's closed forms, as one result model.
+//!
+//! For the Kalman filters both inputs are reported: the gyro path (gyro → output) and the
+//! acceleration path (angular acceleration → output), the latter as its contribution to the
+//! response to a rate sine, `jω·H_α(f)` with ideal accelerometers (so the two paths add up to
+//! the total). With sensor models, the response of the output to the true rate through them:
+//! `G_g(f)·H_g(f) + G_a(f)·jω·H_α(f)` (`G` the first- or second-order sensor models of the
+//! platform file).
+
+use std::f64::consts::{PI, TAU};
+
+use gyroaid_core::units::DEG_PER_RAD;
+use num_complex::Complex64;
+use serde::Serialize;
+
+use crate::rate_filter::{AxisFilter, RateFilterError, RateFilterSpec};
+use crate::sim::dynamics::Response as SensorResponse;
+
+/// A filter to evaluate.
+#[derive(Debug, Clone)]
+pub struct ResponseFilter {
+    /// The spec as the caller names it (`butterworth:2:50`).
+    pub spec: String,
+    /// Its parameters, SI.
+    pub parameters: RateFilterSpec,
+    /// Where its `R` and `Q` came from, in the caller's words (the Kalman filters).
+    pub noise_source: Option<String>,
+}
+
+/// The sensors between the true rate and the filter.
+#[derive(Debug, Clone, Copy)]
+pub struct SensorModels {
+    /// The gyro's bandwidth model.
+    pub gyro: SensorResponse,
+    /// The accelerometers' bandwidth model.
+    pub accelerometer: SensorResponse,
+}
+
+/// A filter that does not build.
+#[derive(Debug, thiserror::Error)]
+pub enum ResponseError {
+    /// The core refused a parameter.
+    #[error("{spec:?} at {sample_rate_hz} Hz: {source}")]
+    Build {
+        /// The spec.
+        spec: String,
+        /// The sample rate, Hz.
+        sample_rate_hz: f64,
+        /// Why.
+        source: RateFilterError,
+    },
+}
+
+/// The responses of every filter.
+#[derive(Debug, Clone, Serialize)]
+pub struct Responses {
+    /// Sample rate of the filters, Hz.
+    pub sample_rate_hz: f64,
+    /// The platform used for R, Q and the sensors (name), if any filter needed one.
+    pub platform: Option<String>,
+    /// One entry per filter.
+    pub filters: Vec<FilterResponse>,
+}
+
+/// The responses of one filter.
+#[derive(Debug, Clone, Serialize)]
+pub struct FilterResponse {
+    /// The spec as typed.
+    pub spec: String,
+    /// A label for tables and legends.
+    pub label: String,
+    /// The filter's parameters (SI).
+    pub parameters: RateFilterSpec,
+    /// Steady-state gain K of a Kalman filter (`[k_rate, k_bias]` for the bias-aware one).
+    pub steady_gain: Option<[f64; 2]>,
+    /// The Kalman filter's crossover `K·fs/(2π)`, Hz.
+    pub crossover_hz: Option<f64>,
+    /// Where R and Q came from.
+    pub noise_source: Option<String>,
+    /// gyro, acceleration (Kalman filters), total (with --total).
+    pub paths: Vec<PathResponse>,
+}
+
+/// The response along one path.
+#[derive(Debug, Clone, Serialize)]
+pub struct PathResponse {
+    /// `gyro`, `acceleration` or `total`.
+    pub path: &'static str,
+    /// What the path is, in words.
+    pub description: String,
+    /// One point per frequency.
+    pub points: Vec<ResponsePoint>,
+}
+
+/// The response at one frequency.
+#[derive(Debug, Clone, Copy, Serialize)]
+pub struct ResponsePoint {
+    /// Frequency, Hz.
+    pub freq_hz: f64,
+    /// |H| (unitless: output rate per input rate).
+    pub gain: f64,
+    /// 20·log10 |H|, dB.
+    pub gain_db: f64,
+    /// Continuous phase, deg (negative: the output lags).
+    pub phase_deg: f64,
+    /// Phase delay −φ/(2πf), ms.
+    pub phase_delay_ms: f64,
+    /// Group delay −dφ/dω, ms.
+    pub group_delay_ms: f64,
+    /// Acceleration path only: |H_α| of the literal acceleration → rate response, s.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub accel_gain_s: Option<f64>,
+}
+
+impl ResponsePoint {
+    fn new(freq_hz: f64, h: Complex64, phase_rad: f64, group_delay_s: f64) -> Self {
+        let gain = h.norm();
+        ResponsePoint {
+            freq_hz,
+            gain,
+            gain_db: 20.0 * gain.log10(),
+            phase_deg: phase_rad * DEG_PER_RAD,
+            phase_delay_ms: -phase_rad / (TAU * freq_hz) * 1e3,
+            group_delay_ms: group_delay_s * 1e3,
+            accel_gain_s: None,
+        }
+    }
+}
+
+/// The responses of every filter at every frequency (Hz, below the Nyquist frequency of
+/// `sample_rate_hz`): the gyro path, the acceleration path of the Kalman filters, and with
+/// `sensors` the total from the true rate. `platform` names the platform the parameters or the
+/// sensors came from, if any.
+pub fn responses(
+    filters: &[ResponseFilter],
+    sample_rate_hz: f64,
+    freqs_hz: &[f64],
+    sensors: Option<&SensorModels>,
+    platform: Option<String>,
+) -> Result<Responses, ResponseError> {
+    let fs = sample_rate_hz;
+    let mut out = Vec::new();
+    for f in filters {
+        let parameters = f.parameters;
+        let filter = parameters
+            .build(fs)
+            .map_err(|source| ResponseError::Build {
+                spec: f.spec.clone(),
+                sample_rate_hz: fs,
+                source,
+            })?;
+        let steady_gain = filter.steady_gain();
+        let kalman = parameters.needs_acceleration();
+        let mut paths = vec![PathResponse {
+            path: "gyro",
+            description: "gyro rate → output".into(),
+            points: freqs_hz
+                .iter()
+                .map(|&f| {
+                    let r = filter.gyro_response(f);
+                    ResponsePoint::new(f, r.h, r.phase_rad, r.group_delay_s)
+                })
+                .collect(),
+        }];
+        if kalman {
+            paths.push(PathResponse {
+                path: "acceleration",
+                description: "angular acceleration → output, as its part of the response to a rate sine (× jω, ideal accelerometers)".into(),
+                points: freqs_hz
+                    .iter()
+                    .map(|&f| {
+                        let r = filter
+                            .accel_response(f)
+                            .expect("a Kalman filter has an acceleration path");
+                        let jw = Complex64::new(0.0, TAU * f);
+                        let mut pt =
+                            ResponsePoint::new(f, r.h * jw, r.phase_rad + PI / 2.0, r.group_delay_s);
+                        pt.accel_gain_s = Some(r.gain);
+                        pt
+                    })
+                    .collect(),
+            });
+        }
+        if let Some(sensors) = sensors {
+            let (gyro, acc) = (sensors.gyro, sensors.accelerometer);
+            paths.push(PathResponse {
+                path: "total",
+                description: format!(
+                    "true rate → output through the platform's sensors (gyro {}, accelerometers {})",
+                    describe(&gyro),
+                    describe(&acc)
+                ),
+                points: freqs_hz
+                    .iter()
+                    .map(|&f| {
+                        let (h, phase) = total(&filter, kalman, &gyro, &acc, f);
+                        let df = f * 1e-5;
+                        let (_, lo) = total(&filter, kalman, &gyro, &acc, f - df);
+                        let (_, hi) = total(&filter, kalman, &gyro, &acc, f + df);
+                        let group_delay_s = -(hi - lo) / (TAU * 2.0 * df);
+                        ResponsePoint::new(f, h, phase, group_delay_s)
+                    })
+                    .collect(),
+            });
+        }
+        out.push(FilterResponse {
+            spec: f.spec.clone(),
+            label: parameters.label(),
+            parameters,
+            steady_gain,
+            crossover_hz: steady_gain.filter(|_| kalman).map(|k| k[0] * fs / TAU),
+            noise_source: f.noise_source.clone().filter(|_| kalman),
+            paths,
+        });
+    }
+    Ok(Responses {
+        sample_rate_hz: fs,
+        platform,
+        filters: out,
+    })
+}
+
+fn describe(r: &SensorResponse) -> String {
+    match *r {
+        SensorResponse::Ideal => "ideal".into(),
+        SensorResponse::FirstOrder { bandwidth_hz } => format!("first-order {bandwidth_hz} Hz"),
+        SensorResponse::SecondOrder {
+            bandwidth_hz,
+            damping,
+        } => format!("second-order {bandwidth_hz} Hz, ζ = {damping}"),
+    }
+}
+
+/// A sensor's continuous-time bandwidth model at `f` and its continuous phase (rad): the
+/// simulator's own model (`sim::dynamics::Response::complex_response`).
+fn sensor(r: &SensorResponse, f: f64) -> (Complex64, f64) {
+    r.complex_response(f)
+}
+
+/// The output's response to the true rate and its continuous phase: the gyro path's
+/// continuous phase plus the principal argument of `1 + acceleration part / gyro part` (the
+/// two parts are complementary, so that ratio never winds around zero).
+fn total(
+    filter: &AxisFilter,
+    kalman: bool,
+    gyro: &SensorResponse,
+    acc: &SensorResponse,
+    f: f64,
+) -> (Complex64, f64) {
+    let g = filter.gyro_response(f);
+    let (gs, gs_phase) = sensor(gyro, f);
+    let hg = g.h * gs;
+    let phase_g = g.phase_rad + gs_phase;
+    if !kalman {
+        return (hg, phase_g);
+    }
+    let a = filter
+        .accel_response(f)
+        .expect("a Kalman filter has an acceleration path");
+    let (as_, _) = sensor(acc, f);
+    let ha = a.h * Complex64::new(0.0, TAU * f) * as_;
+    let h = hg + ha;
+    (h, phase_g + (h / hg).arg())
+}
