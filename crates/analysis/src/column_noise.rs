@@ -339,7 +339,6 @@ pub struct FilterR {
     pub r_deg2_s2: f64,
 }
 
-
 /// The default Welch segment: the largest power of two ≤ 16384 giving ≥ 8 segments (at
 /// least 256 samples, never more than the record).
 pub fn default_nperseg(n: usize) -> usize {
@@ -425,14 +424,13 @@ fn analyse_column(
     };
     let band = config.band_hz;
     let taus = &config.taus;
-    let spectrum = psd::welch(x_rad_s, fs, &config.welch, progress)
-        .map_err(|e| err(Stage::Welch)(&e))?;
-    let summary =
-        levels::summary(x_rad_s, fs).map_err(|e| err(Stage::Levels)(&e))?;
+    let spectrum =
+        psd::welch(x_rad_s, fs, &config.welch, progress).map_err(|e| err(Stage::Welch)(&e))?;
+    let summary = levels::summary(x_rad_s, fs).map_err(|e| err(Stage::Levels)(&e))?;
     let band_density = levels::band_density(&spectrum, band[0], band[1])
         .map_err(|e| err(Stage::BandDensity)(&e))?;
-    let band_rms = levels::band_rms(&spectrum, band[0], band[1])
-        .map_err(|e| err(Stage::BandRms)(&e))?;
+    let band_rms =
+        levels::band_rms(&spectrum, band[0], band[1]).map_err(|e| err(Stage::BandRms)(&e))?;
 
     let opts = |kind| AllanOptions {
         kind,
@@ -463,8 +461,7 @@ fn analyse_column(
         )
         .map_err(|e| err(Stage::Deviation)(&e))?
     };
-    let slope = ieee952::slope_readings(&oadev)
-        .map_err(|e| err(Stage::SlopeReadings)(&e))?;
+    let slope = ieee952::slope_readings(&oadev).map_err(|e| err(Stage::SlopeReadings)(&e))?;
     let fit = ieee952::fit(&oadev).map_err(|e| err(Stage::Fit)(&e))?;
 
     let filter_r = fit

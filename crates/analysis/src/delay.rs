@@ -544,7 +544,8 @@ pub fn dominant_frequency(x: &[f64], fs: f64) -> Result<AutoFrequency, String> {
         nperseg: Some(nperseg),
         ..crate::psd::WelchConfig::default()
     };
-    let s = crate::psd::welch(x, fs, &cfg, &crate::progress::NoProgress).map_err(|e| e.to_string())?;
+    let s =
+        crate::psd::welch(x, fs, &cfg, &crate::progress::NoProgress).map_err(|e| e.to_string())?;
     let p = &s.power;
     let k = (1..p.len().saturating_sub(1))
         .max_by(|&a, &b| p[a].total_cmp(&p[b]))
@@ -561,11 +562,7 @@ pub fn dominant_frequency(x: &[f64], fs: f64) -> Result<AutoFrequency, String> {
         0.0
     };
     let peak = (k as f64 + offset) * df;
-    let amplitude = |f: f64| {
-        sine_fit(x, fs, f)
-            .map(|s| s.amplitude)
-            .unwrap_or(0.0)
-    };
+    let amplitude = |f: f64| sine_fit(x, fs, f).map(|s| s.amplitude).unwrap_or(0.0);
     // Golden-section search for the largest amplitude within one bin of the peak.
     let (mut lo, mut hi) = (
         (peak - df).max(df * 0.25),

@@ -6,22 +6,21 @@
 //! platform file with `bias_mg`, `scale_factor_error_ppm`, `bias_deg_s` (and measured noise
 //! where the file had none) filled in, written atomically.
 
-use std::io::Write;
 use std::path::PathBuf;
 
 use anyhow::Context as _;
 use gyroaid_analysis::calibrate::{Calibration, CalibrationConfig, StillConfig, calibrate};
-use gyroaid_analysis::platform::{Platform, render_commented};
-use gyroaid_core::units::{DEG_PER_RAD, RAD_PER_DEG, STANDARD_GRAVITY_M_S2};
+use gyroaid_analysis::platform::Platform;
+use gyroaid_core::units::{RAD_PER_DEG, STANDARD_GRAVITY_M_S2};
 use serde::Serialize;
 
 use super::Context;
+use crate::export::{html, text, toml};
 use crate::io::TimeReport;
 use crate::io::exit::UsageError;
 use crate::io::log::read_array_log;
 use crate::io::output::Outputs;
 use crate::io::platform::load_platform_file;
-use crate::report::{Cell, Report, Table, format_sig};
 
 /// Flags of `gyroaid calibrate`.
 #[derive(Debug, clap::Args)]
@@ -67,7 +66,7 @@ pub struct CalibrateResult<'a> {
     pub calibration: &'a Calibration,
 }
 
-/// Runs `gyroaid calibrate`.
+/// Runs `gyroaid calibrate`: validate → read → [`calibrate`] → export.
 pub fn run(args: &Args, ctx: &Context) -> anyhow::Result<()> {
     let loaded = load_platform_file(&args.platform)?;
     for (name, v) in [
@@ -96,176 +95,24 @@ pub fn run(args: &Args, ctx: &Context) -> anyhow::Result<()> {
     let mut file = loaded.file.clone();
     cal.apply(&mut file);
     Platform::from_file(&file).context("the calibrated platform file does not validate")?;
-    let mut text = format!(
-        "# Calibrated by `gyroaid calibrate` from {} ({} still segments; bias_mg, scale_factor_error_ppm,\n\
-         # bias_deg_s and measured noise filled in). Source platform file: {}.\n",
-        args.log,
-        cal.segments.len(),
-        args.platform.display()
-    );
-    text.push_str(&render_commented(&file));
+    let toml_text =
+        toml::calibrated_platform(&file, &cal, &args.log, &args.platform.display().to_string());
     let mut files = Outputs::new();
-    files.write_bytes(&args.out, text.as_bytes())?;
+    files.write_bytes(&args.out, toml_text.as_bytes())?;
     if let Some(path) = &args.report {
-        let html = build_report(&cal, &args.log, &ctx.command_line).render();
+        let html = html::calibrate(&cal, &args.log, &ctx.command_line).render();
         files.write_bytes(path, html.as_bytes())?;
     }
     files.commit()?;
-    if ctx.json {
-        crate::io::json::print_json(&CalibrateResult {
-            log: &args.log,
-            platform_file: args.platform.display().to_string(),
-            calibrated_platform_file: args.out.display().to_string(),
-            time: &time,
-            calibration: &cal,
-        })?;
-    } else {
-        print_summary(&cal, args)?;
-    }
+    let result = CalibrateResult {
+        log: &args.log,
+        platform_file: args.platform.display().to_string(),
+        calibrated_platform_file: args.out.display().to_string(),
+        time: &time,
+        calibration: &cal,
+    };
+    ctx.print_result(&result, || {
+        text::calibrate(&cal, &args.log, &args.out, args.report.as_deref())
+    })?;
     Ok(())
-}
-
-fn print_summary(cal: &Calibration, args: &Args) -> anyhow::Result<()> {
-    let mut s = String::new();
-    let fs = cal.sample_rate_hz;
-    s.push_str(&format!(
-        "Calibration from {}: {} still segments ({:.0} s still in all)\n\n",
-        args.log,
-        cal.segments.len(),
-        cal.segments.iter().map(|g| g.len()).sum::<usize>() as f64 / fs
-    ));
-    s.push_str(&format!(
-        "  {:<12} {:>26} {:>28} {:>22}\n",
-        "triad", "bias x, y, z [mg]", "scale error x, y, z [ppm]", "| |r|-g | before→after [m/s^2]"
-    ));
-    for t in &cal.triads {
-        let mg = t.bias_m_s2.map(|b| b / (1e-3 * STANDARD_GRAVITY_M_S2));
-        let ppm = t.scale_factor_error.map(|e| e * 1e6);
-        s.push_str(&format!(
-            "  {:<12} {:>8.1} {:>8.1} {:>8.1} {:>9.0} {:>9.0} {:>9.0}   {:>8.4} → {:.4}\n",
-            t.triad.name,
-            mg[0],
-            mg[1],
-            mg[2],
-            ppm[0],
-            ppm[1],
-            ppm[2],
-            t.residual_rms_before_m_s2,
-            t.residual_rms_after_m_s2
-        ));
-    }
-    s.push_str("\n  gyro bias [deg/s] (noise std [deg/s]):\n  ");
-    for (i, g) in cal.gyros.iter().enumerate() {
-        s.push_str(&format!(
-            "{}={:+.3} ({:.3}){}",
-            g.name,
-            g.bias_rad_s * DEG_PER_RAD,
-            g.noise_std_rad_s * DEG_PER_RAD,
-            if i % 6 == 5 { "\n  " } else { "  " }
-        ));
-    }
-    if !cal.uncalibrated_accelerometers.is_empty() {
-        s.push_str(&format!(
-            "\nNot in any triad (not calibrated): {}\n",
-            cal.uncalibrated_accelerometers.join(", ")
-        ));
-    }
-    s.push_str(&format!(
-        "\nCalibrated platform file: {}\n",
-        args.out.display()
-    ));
-    if let Some(r) = &args.report {
-        s.push_str(&format!("Report: {}\n", r.display()));
-    }
-    std::io::stdout().write_all(s.as_bytes())?;
-    Ok(())
-}
-
-/// The calibration report, from the result only.
-pub fn build_report(cal: &Calibration, log: &str, command_line: &[String]) -> Report {
-    let mut report = Report::new("Array calibration from still orientations");
-    report.subtitle(format!(
-        "{} still segments of {}, fitted |S·(r − b)| = g per accelerometer triad",
-        cal.segments.len(),
-        log
-    ));
-    report.condition("Gravity", format!("{} m/s²", cal.config.gravity_m_s2));
-    report.condition(
-        "Still detection",
-        format!(
-            "{} s windows, gyro std < {} °/s, accelerometer std < {} m/s², segments ≥ {} s",
-            cal.config.still.window_s,
-            format_sig(cal.config.still.gyro_std_rad_s * DEG_PER_RAD, 3),
-            cal.config.still.accel_std_m_s2,
-            cal.config.still.min_duration_s
-        ),
-    );
-    report.command_line(command_line.iter().cloned());
-    let mut t = Table::new("Accelerometer triads");
-    t.column("Triad", "")
-        .column("Bias x, y, z", "mg")
-        .column("± std. error", "mg")
-        .column("Scale error x, y, z", "ppm")
-        .column("Norm range before", "m/s²")
-        .column("RMS(|r| − g) before", "m/s²")
-        .column("after", "m/s²");
-    let mg = |v: f64| v / (1e-3 * STANDARD_GRAVITY_M_S2);
-    for f in &cal.triads {
-        t.row([
-            Cell::text(&f.triad.name),
-            Cell::text(format!(
-                "{:.1}, {:.1}, {:.1}",
-                mg(f.bias_m_s2[0]),
-                mg(f.bias_m_s2[1]),
-                mg(f.bias_m_s2[2])
-            )),
-            Cell::text(format!(
-                "{:.2}, {:.2}, {:.2}",
-                mg(f.bias_std_error_m_s2[0]),
-                mg(f.bias_std_error_m_s2[1]),
-                mg(f.bias_std_error_m_s2[2])
-            )),
-            Cell::text(format!(
-                "{:.0}, {:.0}, {:.0}",
-                f.scale_factor_error[0] * 1e6,
-                f.scale_factor_error[1] * 1e6,
-                f.scale_factor_error[2] * 1e6
-            )),
-            Cell::text(format!(
-                "{:.3} … {:.3}",
-                f.norm_range_before_m_s2[0], f.norm_range_before_m_s2[1]
-            )),
-            Cell::num(f.residual_rms_before_m_s2, 3),
-            Cell::num(f.residual_rms_after_m_s2, 3)
-                .pass(f.residual_rms_after_m_s2 < f.residual_rms_before_m_s2),
-        ]);
-    }
-    t.footnote(
-        "Model: reading = (1 + e)·u·f + b per accelerometer; the fit minimizes Σ(|S(r_k − b)| − g)² over the \
-         orientations' mean readings, S = diag(1/(1 + e)), from the linear ellipsoid fit refined by Gauss–Newton. \
-         Standard errors from σ̂²(JᵀJ)⁻¹. Misalignment is not estimated.",
-    );
-    let mut g = Table::new("Gyros");
-    g.column("Gyro", "")
-        .column("Bias", "°/s")
-        .column("Spread of segment means", "°/s")
-        .column("Noise std", "°/s");
-    for x in &cal.gyros {
-        g.row([
-            Cell::text(&x.name),
-            Cell::fixed(x.bias_rad_s * DEG_PER_RAD, 3),
-            Cell::fixed(x.segment_mean_std_rad_s * DEG_PER_RAD, 3),
-            Cell::fixed(x.noise_std_rad_s * DEG_PER_RAD, 3),
-        ]);
-    }
-    g.footnote("Bias: mean over all still samples (includes the Earth rate, ≤ 0.004 °/s).");
-    let s = report.section("Results");
-    s.paragraph(format!(
-        "{} still segments were found automatically ({:.0} s in all). Each gives one mean reading per sensor.",
-        cal.segments.len(),
-        cal.segments.iter().map(|g| g.len()).sum::<usize>() as f64 / cal.sample_rate_hz
-    ));
-    s.table(t);
-    s.table(g);
-    report
 }

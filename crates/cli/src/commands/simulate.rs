@@ -6,7 +6,6 @@
 //! (`acc_true_1[m/s^2]`). It is written atomically (`-` writes to standard output, a name ending
 //! in `.gz` is gzip-compressed), so `gyroaid filter` and `gyroaid tune` read it back as is.
 
-use std::io::Write;
 use std::path::PathBuf;
 
 use anyhow::Context as _;
@@ -14,11 +13,12 @@ use gyroaid_analysis::sim::motion::{Motion, MotionFile, Tone, Waveform};
 use gyroaid_analysis::sim::{self, SimOptions};
 use gyroaid_core::Axis;
 use gyroaid_core::units::RAD_PER_DEG;
-use serde::Serialize;
 
 use super::Context;
+use crate::export::csv;
+use crate::export::results::SimulateResult;
 use crate::io::exit::UsageError;
-use crate::io::output::{Outputs, is_gzip};
+use crate::io::output::{Outputs, is_gzip, is_stdout};
 use crate::io::platform::load_platform;
 
 /// Flags of `gyroaid simulate`.
@@ -51,29 +51,6 @@ pub struct Args {
     /// Output CSV (`-` for standard output; a name ending in `.gz` is gzip-compressed).
     #[arg(long, value_name = "FILE.csv")]
     pub out: PathBuf,
-}
-
-/// What `simulate` did (the `--json` output).
-#[derive(Debug, Clone, Serialize)]
-pub struct SimulateResult {
-    /// The platform's name.
-    pub platform: String,
-    /// Sample rate, Hz.
-    pub sample_rate_hz: f64,
-    /// Rows written.
-    pub samples: usize,
-    /// Duration from the first to the last sample, s.
-    pub duration_s: f64,
-    /// Seed used.
-    pub seed: u64,
-    /// The motion, in words.
-    pub motion: String,
-    /// The header cells written, in order.
-    pub columns: Vec<String>,
-    /// The file written (`-` for standard output).
-    pub out: String,
-    /// Whether the output is gzip-compressed.
-    pub gzip: bool,
 }
 
 /// Parses `AXIS:AMPLITUDE_DEG_S:FREQUENCY_HZ`.
@@ -154,9 +131,9 @@ fn motion_from_args(args: &Args) -> anyhow::Result<(Motion, String)> {
     Ok((motion, format!("sine rate: {}", words.join(", "))))
 }
 
-/// Runs the simulation and writes the log.
+/// Runs the simulation and writes the log: validate → [`sim::simulate`] → export.
 pub fn run(args: &Args, ctx: &Context) -> anyhow::Result<()> {
-    let to_stdout = args.out.as_os_str() == "-";
+    let to_stdout = is_stdout(&args.out);
     if to_stdout && ctx.json {
         return Err(UsageError(
             "--json prints the summary on standard output, so --out - cannot write the log there too; name a file"
@@ -183,32 +160,11 @@ pub fn run(args: &Args, ctx: &Context) -> anyhow::Result<()> {
         .context("simulating the platform")?;
     drop(progress);
 
-    let columns = output.columns();
-    let headers: Vec<String> = columns.iter().map(|c| c.header()).collect();
-    let n = output.len();
-    let write = |w: &mut dyn Write| -> std::io::Result<()> {
-        let mut buf = ryu::Buffer::new();
-        let mut line = String::with_capacity(24 * columns.len());
-        line.push_str(&headers.join(","));
-        line.push('\n');
-        w.write_all(line.as_bytes())?;
-        for k in 0..n {
-            line.clear();
-            for (i, c) in columns.iter().enumerate() {
-                if i > 0 {
-                    line.push(',');
-                }
-                line.push_str(crate::io::csv_out::format_f64(&mut buf, c.value(k)));
-            }
-            line.push('\n');
-            w.write_all(line.as_bytes())?;
-        }
-        Ok(())
-    };
     let mut files = Outputs::new();
-    files.write_data(&args.out, write)?;
+    files.write_data(&args.out, |w| csv::simulated_log(w, &output))?;
     files.commit()?;
 
+    let n = output.len();
     let result = SimulateResult {
         platform: platform.name.clone(),
         sample_rate_hz: platform.sample_rate_hz,
@@ -216,7 +172,7 @@ pub fn run(args: &Args, ctx: &Context) -> anyhow::Result<()> {
         duration_s: n.saturating_sub(1) as f64 / platform.sample_rate_hz,
         seed: args.seed,
         motion: motion_words,
-        columns: headers,
+        columns: output.columns().iter().map(|c| c.header()).collect(),
         out: args.out.display().to_string(),
         gzip: is_gzip(&args.out),
     };

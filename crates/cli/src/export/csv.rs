@@ -3,8 +3,13 @@
 
 use std::io::{self, Write};
 
+use gyroaid_analysis::array_eval::ArrayEvaluation;
 use gyroaid_analysis::filter_response::Responses;
 use gyroaid_analysis::log_filter::{FilteredLog, output_name};
+use gyroaid_analysis::reproduce::Reproduction;
+use gyroaid_analysis::sim::SimOutput;
+use gyroaid_analysis::stabilize::StabilizeReport;
+use gyroaid_core::units::DEG_PER_RAD;
 
 use super::results::{DelayResult, NoiseResult};
 
@@ -193,5 +198,314 @@ pub fn response(out: &mut OutputDir, r: &Responses) -> Result<(), OutputError> {
     let mut cols: Vec<&[f64]> = vec![&freqs];
     cols.extend(owned.iter().map(|v| v.as_slice()));
     out.write_columns("bode.csv", &headers, &cols)?;
+    Ok(())
+}
+
+/// `gyroaid stabilize`'s `jitter.csv` and `margins.csv`: per filter, axis and operating point.
+pub fn stabilize(out: &mut OutputDir, r: &StabilizeReport) -> Result<(), OutputError> {
+    out.write("jitter.csv", |w| {
+        writeln!(
+            w,
+            "filter,axis,operating_point,crossover[Hz],noise_predicted[urad],disturbance_predicted[urad],total_predicted[urad],noise_simulated[urad],disturbance_simulated[urad],total_simulated[urad]"
+        )?;
+        for f in &r.filters {
+            for a in &f.axes {
+                for (name, p) in [("same-gain", Some(&a.same_gain)), ("max-crossover", a.max_crossover.as_ref())] {
+                    let Some(p) = p else { continue };
+                    let s = p.jitter_simulated.as_ref();
+                    let v = |x: Option<f64>| x.map(|v| v.to_string()).unwrap_or_else(|| "NaN".into());
+                    writeln!(
+                        w,
+                        "\"{}\",{},{name},{},{},{},{},{},{},{}",
+                        f.label,
+                        a.axis,
+                        p.analytic.crossover_hz,
+                        p.jitter_predicted.noise_jitter_rms_urad,
+                        p.jitter_predicted.disturbance_jitter_rms_urad,
+                        p.jitter_predicted.total_jitter_rms_urad,
+                        v(s.map(|j| j.noise_jitter_rms_urad)),
+                        v(s.map(|j| j.disturbance_jitter_rms_urad)),
+                        v(s.map(|j| j.total_jitter_rms_urad)),
+                    )?;
+                }
+            }
+        }
+        Ok(())
+    })?;
+    out.write("margins.csv", |w| {
+        writeln!(
+            w,
+            "filter,axis,operating_point,gain_scale,crossover[Hz],phase_margin[deg],gain_margin[dB],measured_crossover[Hz],measured_phase_margin[deg]"
+        )?;
+        for f in &r.filters {
+            for a in &f.axes {
+                for (name, p) in [("same-gain", Some(&a.same_gain)), ("max-crossover", a.max_crossover.as_ref())] {
+                    let Some(p) = p else { continue };
+                    let m = p.measured.as_ref();
+                    let opt = |x: Option<f64>| x.map(|v| v.to_string()).unwrap_or_else(|| "NaN".into());
+                    writeln!(
+                        w,
+                        "\"{}\",{},{name},{},{},{},{},{},{}",
+                        f.label,
+                        a.axis,
+                        p.gain_scale,
+                        p.analytic.crossover_hz,
+                        p.analytic.phase_margin_deg,
+                        opt(p.analytic.gain_margin_db),
+                        opt(m.map(|m| m.crossover_hz)),
+                        opt(m.map(|m| m.phase_margin_deg)),
+                    )?;
+                }
+            }
+        }
+        Ok(())
+    })?;
+    Ok(())
+}
+
+/// `gyroaid reproduce`'s CSV behind every figure.
+pub fn reproduce(out: &mut OutputDir, r: &Reproduction) -> Result<(), OutputError> {
+    let z = &r.zero_position;
+    let mut headers = vec!["t[s]".to_string()];
+    let mut cols: Vec<&[f64]> = vec![&z.excerpt.time_s];
+    for (name, v) in &z.excerpt.series {
+        headers.push(format!("{}[deg/s]", slug(name)));
+        cols.push(v);
+    }
+    out.write_columns("zero_position_timeseries.csv", &headers, &cols)?;
+
+    if let Some(first) = z.spectra.first() {
+        let mut headers = vec!["frequency[Hz]".to_string()];
+        let mut cols: Vec<&[f64]> = vec![&first.frequency_hz];
+        for s in &z.spectra {
+            headers.push(format!("{}_asd[deg/s/rtHz]", slug(&s.label)));
+            cols.push(&s.asd_deg_s_rt_hz);
+        }
+        out.write_columns("zero_position_asd.csv", &headers, &cols)?;
+    }
+
+    let levels: Vec<f64> = z.rows.iter().map(|r| r.level_deg_s_rt_hz).collect();
+    let paper: Vec<f64> = z
+        .rows
+        .iter()
+        .map(|r| r.paper_deg_s_rt_hz.unwrap_or(f64::NAN))
+        .collect();
+    let ratio: Vec<f64> = z.rows.iter().map(|r| r.ratio_to_raw).collect();
+    out.write("noise_levels.csv", |w| {
+        writeln!(
+            w,
+            "filter,reading,level[deg/s/rtHz],paper[deg/s/rtHz],ratio_to_raw"
+        )?;
+        for (i, row) in z.rows.iter().enumerate() {
+            writeln!(
+                w,
+                "{},{},{},{},{}",
+                csv_text(&row.filter),
+                csv_text(&row.reading),
+                levels[i],
+                paper[i],
+                ratio[i]
+            )?;
+        }
+        Ok(())
+    })?;
+
+    for o in &r.open_loop {
+        let mut headers = vec!["t[s]".to_string()];
+        let mut cols: Vec<&[f64]> = vec![&o.excerpt.time_s];
+        for (name, v) in &o.excerpt.series {
+            headers.push(format!("{}[deg/s]", slug(name)));
+            cols.push(v);
+        }
+        out.write_columns(&format!("open_loop_{}hz.csv", o.freq_hz), &headers, &cols)?;
+    }
+    out.write("open_loop_delays.csv", |w| {
+        writeln!(
+            w,
+            "frequency[Hz],filter,delay[ms],delay_std_error[ms],analytic_delay[ms],gain"
+        )?;
+        for o in &r.open_loop {
+            for d in &o.delays {
+                writeln!(
+                    w,
+                    "{},{},{},{},{},{}",
+                    o.freq_hz,
+                    csv_text(&d.filter),
+                    d.delay_ms,
+                    d.delay_std_error_ms,
+                    d.analytic_delay_ms,
+                    d.gain
+                )?;
+            }
+        }
+        Ok(())
+    })?;
+
+    let a = &r.analytic;
+    let mut headers = vec!["frequency[Hz]".to_string()];
+    let mut cols: Vec<&[f64]> = vec![&a.freq_hz];
+    for c in &a.curves {
+        headers.push(format!("{}_delay[ms]", slug(&c.filter)));
+        cols.push(&c.delay_ms);
+        headers.push(format!("{}_gain", slug(&c.filter)));
+        cols.push(&c.gain);
+    }
+    out.write_columns("analytic_delay.csv", &headers, &cols)?;
+
+    for s in &r.sweeps {
+        let value: Vec<f64> = s.points.iter().map(|p| p.value).collect();
+        let k: Vec<f64> = s
+            .points
+            .iter()
+            .map(|p| p.kalman_level_deg_s_rt_hz)
+            .collect();
+        let kc: Vec<f64> = s
+            .points
+            .iter()
+            .map(|p| p.kalman_closed_form_deg_s_rt_hz)
+            .collect();
+        let raw: Vec<f64> = s.points.iter().map(|p| p.raw_level_deg_s_rt_hz).collect();
+        let bw: Vec<f64> = s
+            .points
+            .iter()
+            .map(|p| p.butterworth_level_deg_s_rt_hz)
+            .collect();
+        let gain: Vec<f64> = s.points.iter().map(|p| p.steady_gain).collect();
+        let fc: Vec<f64> = s.points.iter().map(|p| p.crossover_hz).collect();
+        let unit = s.unit.replace('µ', "u").replace(' ', "_");
+        let headers = [
+            format!("{}[{unit}]", slug(&s.parameter)),
+            "kalman_level[deg/s/rtHz]".into(),
+            "kalman_closed_form[deg/s/rtHz]".into(),
+            "raw_level[deg/s/rtHz]".into(),
+            "butterworth_level[deg/s/rtHz]".into(),
+            "steady_gain".into(),
+            "crossover[Hz]".into(),
+        ];
+        out.write_columns(
+            &format!("sweep_{}.csv", slug(&s.parameter)),
+            &headers,
+            &[&value, &k, &kc, &raw, &bw, &gain, &fc],
+        )?;
+    }
+    Ok(())
+}
+
+/// `"Butterworth 50 Hz"` → `"butterworth_50_hz"`.
+fn slug(s: &str) -> String {
+    let mut out = String::new();
+    for c in s.chars() {
+        if c.is_ascii_alphanumeric() {
+            out.push(c.to_ascii_lowercase());
+        } else if !out.ends_with('_') && !out.is_empty() {
+            out.push('_');
+        }
+    }
+    out.trim_end_matches('_').to_string()
+}
+
+fn csv_text(s: &str) -> String {
+    if s.contains([',', '"', '\n']) {
+        format!("\"{}\"", s.replace('"', "\"\""))
+    } else {
+        s.to_string()
+    }
+}
+
+/// `gyroaid array-eval`'s `metrics.csv`: per unit, axis and filter.
+pub fn array_metrics(out: &mut OutputDir, e: &ArrayEvaluation) -> Result<(), OutputError> {
+    out.write("metrics.csv", |w| {
+        writeln!(
+            w,
+            "unit,axis,gyro,filter,steady_gain,still_held_out_error_rms[deg/s],still_error_rms[deg/s],still_error_mean[deg/s],\
+             still_output_noise_level[deg/s/rtHz],moving_error_rms[deg/s],moving_error_level[deg/s/rtHz],chosen,fallback"
+        )?;
+        for u in &e.units {
+            for a in &u.axes {
+                for f in &a.filters {
+                    writeln!(
+                        w,
+                        "{},{},{},{},{},{},{},{},{},{},{},{},{}",
+                        u.unit,
+                        a.axis.name(),
+                        a.gyro,
+                        f.filter,
+                        f.steady_gain.unwrap_or(1.0),
+                        deg(f.still_held_out.error_rms_rad_s),
+                        deg(f.still.error_rms_rad_s),
+                        deg(f.still.error_mean_rad_s),
+                        deg(f.still.output_noise_level_rad_s_rt_hz),
+                        deg(f.moving.error_rms_rad_s),
+                        deg(f.moving.error_level_rad_s_rt_hz),
+                        a.chosen,
+                        a.fallback
+                    )?;
+                }
+            }
+        }
+        Ok(())
+    })?;
+    Ok(())
+}
+
+/// `gyroaid array-eval`'s `timeseries.csv` (one unit): the angular acceleration and every
+/// filter's output against the reference.
+pub fn array_timeseries(out: &mut OutputDir, e: &ArrayEvaluation) -> Result<(), OutputError> {
+    let n = e.samples;
+    let t: Vec<f64> = (0..n).map(|k| k as f64 / e.sample_rate_hz).collect();
+    let excluded: Vec<f64> = e
+        .excluded_rows
+        .iter()
+        .map(|&x| f64::from(u8::from(x)))
+        .collect();
+    let mut headers = vec!["t[s]".to_string(), "excluded".to_string()];
+    let mut cols: Vec<Vec<f64>> = Vec::new();
+    for (i, a) in ["x", "y", "z"].iter().enumerate() {
+        headers.push(format!("alpha_{a}[rad/s^2]"));
+        cols.push(e.alpha_rad_s2[i].clone());
+    }
+    for u in &e.units {
+        for a in &u.axes {
+            for (name, v) in &a.series {
+                headers.push(format!(
+                    "{}_{}[deg/s]",
+                    name.replace([' ', '-'], "_"),
+                    a.axis.name()
+                ));
+                cols.push(v.iter().map(|&x| deg(x)).collect());
+            }
+        }
+    }
+    let mut refs: Vec<&[f64]> = vec![&t, &excluded];
+    refs.extend(cols.iter().map(Vec::as_slice));
+    out.write_columns("timeseries.csv", &headers, &refs)?;
+    Ok(())
+}
+
+/// rad → deg.
+fn deg(v: f64) -> f64 {
+    v * DEG_PER_RAD
+}
+
+/// `gyroaid simulate`'s log: every column of the simulation, in the unit its header names.
+pub fn simulated_log(w: &mut dyn Write, output: &SimOutput) -> io::Result<()> {
+    let columns = output.columns();
+    let headers: Vec<String> = columns.iter().map(|c| c.header()).collect();
+    let mut buf = ryu::Buffer::new();
+    let mut line = String::with_capacity(24 * columns.len());
+    line.push_str(&headers.join(","));
+    line.push('\n');
+    w.write_all(line.as_bytes())?;
+    for k in 0..output.len() {
+        line.clear();
+        for (i, c) in columns.iter().enumerate() {
+            if i > 0 {
+                line.push(',');
+            }
+            line.push_str(format_f64(&mut buf, c.value(k)));
+        }
+        line.push('\n');
+        w.write_all(line.as_bytes())?;
+    }
     Ok(())
 }

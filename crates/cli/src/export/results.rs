@@ -227,3 +227,26 @@ impl DelayResult {
         }
     }
 }
+
+/// What `gyroaid simulate` did.
+#[derive(Debug, Clone, Serialize)]
+pub struct SimulateResult {
+    /// The platform's name.
+    pub platform: String,
+    /// Sample rate, Hz.
+    pub sample_rate_hz: f64,
+    /// Rows written.
+    pub samples: usize,
+    /// Duration from the first to the last sample, s.
+    pub duration_s: f64,
+    /// Seed used.
+    pub seed: u64,
+    /// The motion, in words.
+    pub motion: String,
+    /// The header cells written, in order.
+    pub columns: Vec<String>,
+    /// The file written (`-` for standard output).
+    pub out: String,
+    /// Whether the output is gzip-compressed.
+    pub gzip: bool,
+}

@@ -1,8 +1,15 @@
 //! The terminal text of every command: the tables and summaries printed on standard output
 //! (or, when the data go there, on standard error), from the result models only.
 
+use std::path::Path;
+
+use gyroaid_analysis::array_eval::{ArrayEvaluation, AxisEval};
+use gyroaid_analysis::calibrate::Calibration;
 use gyroaid_analysis::column_noise::{ColumnNoise, TermOut, Terms};
 use gyroaid_analysis::filter_response::Responses;
+use gyroaid_analysis::reproduce::Reproduction;
+use gyroaid_analysis::stabilize::StabilizeReport;
+use gyroaid_core::units::{DEG_PER_RAD, STANDARD_GRAVITY_M_S2};
 
 use super::results::{DelayResult, FilterResult, NoiseResult, TuneResult};
 use crate::report::format_sig;
@@ -141,11 +148,7 @@ fn sig4(v: f64) -> String {
 
 fn term_cell(t: &Option<TermOut>) -> String {
     match t {
-        Some(t) => format!(
-            "{} ± {}",
-            sig4(t.value),
-            format_sig(t.uncertainty, 2)
-        ),
+        Some(t) => format!("{} ± {}", sig4(t.value), format_sig(t.uncertainty, 2)),
         None => "—".to_string(),
     }
 }
@@ -401,4 +404,258 @@ pub fn response(r: &Responses) -> String {
     }
     s.push_str("\nphase = phase delay −φ/(2πf); group = group delay −dφ/dω; positive numbers are delays.\n");
     s
+}
+
+/// `gyroaid stabilize`: per filter the loop's crossover and margin and the jitter, at the same
+/// gain and at the highest crossover (first axis).
+pub fn stabilize(r: &StabilizeReport) -> String {
+    let mut s = format!(
+        "Stabilization loop at {} Hz, jitter above {} Hz (µrad RMS, simulated), first axis\n\n",
+        r.sample_rate_hz, r.jitter_highpass_hz
+    );
+    s.push_str(&format!(
+        "  {:<46} {:>9} {:>7} {:>7} {:>8} {:>8} | {:>10} {:>7} {:>8}\n",
+        "filter", "fc [Hz]", "PM [°]", "noise", "disturb", "total", "max fc", "noise", "disturb"
+    ));
+    for f in &r.filters {
+        let Some(a) = f.axes.first() else { continue };
+        let sim = a
+            .same_gain
+            .jitter_simulated
+            .as_ref()
+            .unwrap_or(&a.same_gain.jitter_predicted);
+        let (mfc, mn, md) = match &a.max_crossover {
+            Some(m) => {
+                let j = m.jitter_simulated.as_ref().unwrap_or(&m.jitter_predicted);
+                (
+                    m.analytic.crossover_hz,
+                    j.noise_jitter_rms_urad,
+                    j.disturbance_jitter_rms_urad,
+                )
+            }
+            None => (f64::NAN, f64::NAN, f64::NAN),
+        };
+        s.push_str(&format!(
+            "  {:<46} {:>9.2} {:>7.1} {:>7.1} {:>8.1} {:>8.1} | {:>10.2} {:>7.1} {:>8.1}\n",
+            f.label,
+            a.same_gain.analytic.crossover_hz,
+            a.same_gain.analytic.phase_margin_deg,
+            sim.noise_jitter_rms_urad,
+            sim.disturbance_jitter_rms_urad,
+            sim.total_jitter_rms_urad,
+            mfc,
+            mn,
+            md
+        ));
+    }
+    s
+}
+
+/// `gyroaid reproduce`: the noise levels and leads beside the paper's; `out` is the folder
+/// holding the report.
+pub fn reproduce(r: &Reproduction, out: &Path) -> String {
+    let mut s = String::new();
+    s.push_str(&format!(
+        "Reproduction of Lin et al. (2011) on platform `{}` ({} Hz)\n\n",
+        r.platform, r.sample_rate_hz
+    ));
+    s.push_str("Zero-position test: noise level RMS/sqrt(fs/2), deg/s/sqrt(Hz)\n");
+    s.push_str(&format!(
+        "  {:<24} {:>10} {:>8} {:>9}  {}\n",
+        "filter", "gyroaid", "paper", "vs raw", "reading of R, Q"
+    ));
+    for row in &r.zero_position.rows {
+        s.push_str(&format!(
+            "  {:<24} {:>10.5} {:>8} {:>8.0}%  {}\n",
+            row.filter,
+            row.level_deg_s_rt_hz,
+            row.paper_deg_s_rt_hz
+                .map(|p| format!("{p}"))
+                .unwrap_or_default(),
+            100.0 * row.ratio_to_raw,
+            row.reading
+        ));
+    }
+    s.push_str(
+        "\nOpen-loop sine tests: lead of the Kalman output over the Butterworth output, ms\n",
+    );
+    s.push_str(&format!(
+        "  {:>6}  {:>16} {:>9} {:>6}\n",
+        "f [Hz]", "gyroaid", "analytic", "paper"
+    ));
+    for o in &r.open_loop {
+        s.push_str(&format!(
+            "  {:>6}  {:>8.2} ± {:<5.2} {:>9.2} {:>6}\n",
+            o.freq_hz,
+            o.kalman_lead_ms,
+            o.kalman_lead_std_error_ms,
+            o.analytic_lead_ms,
+            o.paper_lead_ms.map(|p| format!("{p}")).unwrap_or_default()
+        ));
+    }
+    s.push_str(&format!(
+        "\nSteady-state gain K: {:.4} (physical), {:.4} (paper-literal)\n",
+        r.kalman_gain_physical, r.kalman_gain_paper_literal
+    ));
+    s.push_str(&format!("Report: {}\n", out.join("report.html").display()));
+    s
+}
+
+/// `gyroaid calibrate`: per triad the biases and scale errors, the gyro biases, and what was
+/// written (`log` read, `out` and `report` written).
+pub fn calibrate(cal: &Calibration, log: &str, out: &Path, report: Option<&Path>) -> String {
+    let mut s = String::new();
+    let fs = cal.sample_rate_hz;
+    s.push_str(&format!(
+        "Calibration from {}: {} still segments ({:.0} s still in all)\n\n",
+        log,
+        cal.segments.len(),
+        cal.segments.iter().map(|g| g.len()).sum::<usize>() as f64 / fs
+    ));
+    s.push_str(&format!(
+        "  {:<12} {:>26} {:>28} {:>22}\n",
+        "triad", "bias x, y, z [mg]", "scale error x, y, z [ppm]", "| |r|-g | before→after [m/s^2]"
+    ));
+    for t in &cal.triads {
+        let mg = t.bias_m_s2.map(|b| b / (1e-3 * STANDARD_GRAVITY_M_S2));
+        let ppm = t.scale_factor_error.map(|e| e * 1e6);
+        s.push_str(&format!(
+            "  {:<12} {:>8.1} {:>8.1} {:>8.1} {:>9.0} {:>9.0} {:>9.0}   {:>8.4} → {:.4}\n",
+            t.triad.name,
+            mg[0],
+            mg[1],
+            mg[2],
+            ppm[0],
+            ppm[1],
+            ppm[2],
+            t.residual_rms_before_m_s2,
+            t.residual_rms_after_m_s2
+        ));
+    }
+    s.push_str("\n  gyro bias [deg/s] (noise std [deg/s]):\n  ");
+    for (i, g) in cal.gyros.iter().enumerate() {
+        s.push_str(&format!(
+            "{}={:+.3} ({:.3}){}",
+            g.name,
+            g.bias_rad_s * DEG_PER_RAD,
+            g.noise_std_rad_s * DEG_PER_RAD,
+            if i % 6 == 5 { "\n  " } else { "  " }
+        ));
+    }
+    if !cal.uncalibrated_accelerometers.is_empty() {
+        s.push_str(&format!(
+            "\nNot in any triad (not calibrated): {}\n",
+            cal.uncalibrated_accelerometers.join(", ")
+        ));
+    }
+    s.push_str(&format!("\nCalibrated platform file: {}\n", out.display()));
+    if let Some(r) = report {
+        s.push_str(&format!("Report: {}\n", r.display()));
+    }
+    s
+}
+
+/// `gyroaid array-eval`: per unit and axis the errors against the leave-one-out reference,
+/// and the physics of the first axis's tuning.
+pub fn array_eval(e: &ArrayEvaluation, log: &str) -> String {
+    let mut s = String::new();
+    s.push_str(&format!(
+        "Leave-one-out evaluation of {} ({} samples at {} Hz): {} still segments ({} tuning / {} held-out samples), \
+         {} moving samples, {} rows excluded (log flag or near full scale, ±{} samples)\n",
+        log,
+        e.samples,
+        e.sample_rate_hz,
+        e.still_segments.len(),
+        e.tuning_samples,
+        e.held_out_samples,
+        e.moving_samples,
+        e.excluded,
+        e.config.guard_samples
+    ));
+    s.push_str("Error RMS against the mean of the other gyros, deg/s (held-out still | moving)\n");
+    s.push_str(&format!(
+        "  {:<5} {:<4} {:>7} {:>8} {:>19} {:>19} {:>19} {:>19}  {}\n",
+        "unit", "axis", "K", "fc[Hz]", "raw", "Kalman", "bias-aware", "automatic", "choice"
+    ));
+    for u in &e.units {
+        for a in &u.axes {
+            let cell = |i: usize| {
+                let f = &a.filters[i];
+                format!(
+                    "{:>8.4} | {:>8.3}",
+                    deg(f.still_held_out.error_rms_rad_s),
+                    deg(f.moving.error_rms_rad_s)
+                )
+            };
+            s.push_str(&format!(
+                "  {:<5} {:<4} {:>7.4} {:>8.1} {:>19} {:>19} {:>19} {:>19}  {}{}\n",
+                u.unit,
+                a.axis.name(),
+                a.tuning.steady_gain,
+                a.tuning.crossover_hz,
+                cell(0),
+                cell(1),
+                cell(2),
+                cell(3),
+                a.chosen,
+                if a.fallback { " (fallback)" } else { "" }
+            ));
+        }
+    }
+    if let Some(a) = e.units.first().and_then(|u| u.axes.first()) {
+        s.push('\n');
+        s.push_str(&physics_sentence(e, a));
+        s.push('\n');
+    }
+    s
+}
+
+/// The physics of one axis's tuning in one paragraph, with its numbers.
+pub fn physics_sentence(e: &ArrayEvaluation, a: &AxisEval) -> String {
+    let t = &a.tuning;
+    let fs = e.sample_rate_hz;
+    format!(
+        "Physics (unit's {} gyro {}): accelerometer noise σ_a = {} m/s² (median), array Q = Σ M²σ² = {} (rad/s²)² \
+         (one pair with the same noise: L = {} mm, Q = 2σ_a²/L²); measured Q = {} (rad/s²)², R = {} (rad/s)². \
+         One step of integrated acceleration noise, T·√Q = {} °/s, against the gyro's √R = {} °/s: q = T²Q = {} {} R = {}, \
+         so K = {} and the crossover −ln(1−K)·fs/2π = {} Hz lies {} the Nyquist frequency {} Hz; the predicted error \
+         ratio √((1−K)P⁻/R) = {}. The still-data acceleration bias {} rad/s² would offset the Kalman output by \
+         T·b/K = {} °/s. A gain of K = 0.1 at {} Hz with these accelerometers needs a pair baseline of about {} m.",
+        a.axis.name(),
+        a.gyro,
+        format_sig(e.accel_noise_median_m_s2, 3),
+        format_sig(t.q_formula_rad2_s4, 3),
+        format_sig(t.equivalent_pair_baseline_m * 1e3, 3),
+        format_sig(t.q_rad2_s4, 3),
+        format_sig(t.r_rad2_s2, 3),
+        format_sig(deg(t.alpha_step_rad_s), 3),
+        format_sig(deg(t.r_rad2_s2.sqrt()), 3),
+        format_sig(t.q_per_step_rad2_s2, 3),
+        if t.q_per_step_rad2_s2 > 10.0 * t.r_rad2_s2 {
+            "≫"
+        } else if t.q_per_step_rad2_s2 > t.r_rad2_s2 {
+            ">"
+        } else {
+            "<"
+        },
+        format_sig(t.r_rad2_s2, 3),
+        format_sig(t.steady_gain, 4),
+        format_sig(t.crossover_hz, 3),
+        if t.crossover_hz > 0.5 * fs {
+            "above"
+        } else {
+            "below"
+        },
+        0.5 * fs,
+        format_sig(t.predicted_noise_ratio, 3),
+        format_sig(t.alpha_bias_rad_s2, 3),
+        format_sig(deg(t.predicted_bias_offset_rad_s), 3),
+        fs,
+        format_sig(t.baseline_for_gain_0_1_m, 3),
+    )
+}
+
+/// rad → deg.
+fn deg(v: f64) -> f64 {
+    v * DEG_PER_RAD
 }

@@ -174,9 +174,8 @@ pub fn noise(r: &NoiseResult, command_line: &[String]) -> Report {
             fig.plot().add(
                 Series::line_points(format!("{:?}", r.settings.kind), &tau, &dev).errors(&lo, &hi),
             );
-            fig.plot().add(
-                Series::line("five-term fit", &tau, &c.figure.model_deg_s).dash(Dash::Dashed),
-            );
+            fig.plot()
+                .add(Series::line("five-term fit", &tau, &c.figure.model_deg_s).dash(Dash::Dashed));
             for l in &c.figure.slope_lines {
                 fig.plot().slope_line(
                     l.tau_s,
