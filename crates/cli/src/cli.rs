@@ -24,7 +24,8 @@ pub struct Cli {
     /// Print results as JSON on standard output (keys carry their units).
     #[arg(long, global = true)]
     pub json: bool,
-    /// No progress bars or summaries on standard error.
+    /// Quiet: only errors on standard error, and on standard output only what was asked for
+    /// (--json, the data of --out -): no tables, summaries or progress bars.
     #[arg(long, short, global = true)]
     pub quiet: bool,
     /// The command.

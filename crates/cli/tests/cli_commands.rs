@@ -633,3 +633,144 @@ fn a_motion_file_drives_the_simulation() {
         "{e}"
     );
 }
+
+/// `-q` means the same for every command (issue 12): standard error stays empty, and standard
+/// output holds only what was asked for — nothing where a table or a summary would be, the
+/// JSON with `--json`, the data with `--out -`, the platform file of `gyroaid platform`.
+#[test]
+fn quiet_leaves_only_the_requested_output() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let log = p(d, "log.csv");
+    let quiet = |args: &[&str]| -> (String, String) {
+        let o = gyroaid().arg("-q").args(args).output().unwrap();
+        let (out, err) = (
+            String::from_utf8_lossy(&o.stdout).into_owned(),
+            String::from_utf8_lossy(&o.stderr).into_owned(),
+        );
+        assert!(o.status.success(), "{args:?}: {err}");
+        assert_eq!(err, "", "{args:?}: standard error");
+        (out, err)
+    };
+    let log_args = [
+        "simulate",
+        "--duration",
+        "4",
+        "--sine",
+        "x:2:3",
+        "--out",
+        &log,
+    ];
+    let (f_csv, f_html, nz, nz_html) = (p(d, "f.csv"), p(d, "f.html"), p(d, "nz"), p(d, "nz.html"));
+    let (resp, stab, tuned, platform) =
+        (p(d, "resp"), p(d, "stab"), p(d, "t.toml"), p(d, "p.toml"));
+    let silent: Vec<Vec<&str>> = vec![
+        log_args.to_vec(),
+        vec!["filter", &log, "--out", &f_csv, "--report", &f_html],
+        vec!["tune", &log, "--out", &tuned],
+        vec![
+            "noise",
+            &log,
+            "--columns",
+            "gyro_x",
+            "--out",
+            &nz,
+            "--report",
+            &nz_html,
+        ],
+        vec![
+            "response", "--filter", "kalman", "--freqs", "2", "--out", &resp,
+        ],
+        vec![
+            "delay",
+            &log,
+            "--reference",
+            "rate_true_x",
+            "--signal",
+            "gyro_x",
+        ],
+        vec!["platform", "--out", &platform],
+        vec!["stabilize", "--duration", "5", "--out", &stab],
+    ];
+    for args in &silent {
+        let (out, _) = quiet(args);
+        assert_eq!(out, "", "{args:?}: standard output");
+    }
+    for args in &silent[1..] {
+        // `platform` has no JSON; `stabilize` prints it as the others do, through the same
+        // path (running its loop twice would only cost time).
+        if matches!(args[0], "platform" | "stabilize") {
+            continue;
+        }
+        let mut with_json = vec!["--json"];
+        with_json.extend(args.iter().copied());
+        let (out, _) = quiet(&with_json);
+        let v: Value = serde_json::from_str(&out)
+            .unwrap_or_else(|e| panic!("{args:?}: not JSON ({e}): {out}"));
+        assert!(v.is_object(), "{args:?}");
+    }
+    let (out, _) = quiet(&["filter", &log, "--out", "-"]);
+    assert!(out.starts_with("t[s],gyro_x[deg/s]"), "{}", &out[..80]);
+    let (out, _) = quiet(&["platform"]);
+    assert!(out.contains("[filter]"), "{out}");
+    let data = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/data/mimu4444-array");
+    if !data.exists() {
+        eprintln!(
+            "skipped calibrate and array-eval: {} is absent",
+            data.display()
+        );
+        return;
+    }
+    let exp1 = data.join("exp1_full.csv");
+    let exp2 = data.join("exp2_dynamic.csv");
+    let cal = p(d, "cal.toml");
+    let (out, _) = quiet(&[
+        "calibrate",
+        exp1.to_str().unwrap(),
+        "--platform",
+        "../../examples/platforms/mimu4444.toml",
+        "--out",
+        &cal,
+    ]);
+    assert_eq!(out, "");
+    let (out, _) = quiet(&[
+        "array-eval",
+        exp2.to_str().unwrap(),
+        "--platform",
+        &cal,
+        "--imu",
+        "1",
+    ]);
+    assert_eq!(out, "");
+}
+
+/// A static log on standard input without accelerometer columns: `tune` reads it once (it
+/// looks at the header for them), where it used to read standard input a second time and find
+/// it empty.
+#[test]
+fn tune_reads_a_log_without_accelerometers_from_standard_input_once() {
+    let s = static_log();
+    let text = std::fs::read_to_string(&s.log).unwrap();
+    let gyros_only: String = text
+        .lines()
+        .map(|l| l.split(',').take(3).collect::<Vec<_>>().join(",") + "\n")
+        .collect();
+    let output = gyroaid()
+        .args(["--json", "tune", "-"])
+        .write_stdin(gyros_only)
+        .output()
+        .unwrap();
+    assert!(
+        output.status.success(),
+        "{}",
+        String::from_utf8_lossy(&output.stderr)
+    );
+    let v: Value = serde_json::from_slice(&output.stdout).unwrap();
+    assert_eq!(v["q_source"], "specs");
+    assert_eq!(v["input"], "<stdin>");
+    assert_eq!(v["samples"], 32000);
+    // R from the gyro alone: the specs' 0.01 (°/s)² within the 5 % a 32000-sample variance
+    // estimate allows (its relative standard error is √(2/n) ≈ 0.8 %).
+    let r = v["axes"][0]["r_deg2_s2"].as_f64().unwrap();
+    assert!((r / spec_r_deg2_s2() - 1.0).abs() < 0.05, "{r}");
+}
