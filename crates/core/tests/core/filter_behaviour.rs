@@ -17,7 +17,7 @@ use rand_distr::{Distribution, Normal};
 const FS_HZ: f64 = 800.0;
 const T_S: f64 = 1.0 / FS_HZ;
 
-/// The default platform's noise (DESIGN.md §2): R from 0.005 °/s/√Hz, Q from two
+/// The default platform's noise (docs/design.md §2): R from 0.005 °/s/√Hz, Q from two
 /// 300 µg accelerometers over a 0.1 m baseline.
 fn default_r_q() -> (f64, f64) {
     let n = 0.005 * RAD_PER_DEG;
@@ -97,7 +97,7 @@ fn bias_aware_filter_removes_acceleration_bias() {
     }
     let (m_rate, _) = mean_and_rms(&e_rate);
     let (m_aware, rms_aware) = mean_and_rms(&e_aware);
-    // Closed form of the paper filter's offset: T·b/K ≈ 0.12 °/s (DESIGN.md §1).
+    // Closed form of the paper filter's offset: T·b/K ≈ 0.12 °/s (docs/design.md §1).
     let predicted = T_S * bias / rate.steady_state_gain();
     assert!(
         (m_rate / predicted - 1.0).abs() < 0.05,
@@ -299,7 +299,8 @@ fn two_axis_platform_runs_one_filter_per_axis() {
 #[test]
 fn butterworth_dc_gain_and_delay_of_the_paper_baseline() {
     // 2nd-order 50 Hz at 800 Hz: unit DC gain; phase delay 4.45 ms at 2 Hz and 4.57 ms at 15 Hz
-    // (notes/field-anchors.md, derived independently).
+    // (scipy 1.17.1: butter(2, 50, fs=800, output="sos"), sosfreqz, −unwrap(angle)/ω:
+    // 4.4460 and 4.5718 ms).
     let f = butterworth::lowpass::<f64>(2, 50.0, 800.0).unwrap();
     assert!((f.dc_gain() - 1.0).abs() < 1e-14);
     assert!((f.response(2.0).phase_delay_s * 1e3 - 4.45).abs() < 0.005);
