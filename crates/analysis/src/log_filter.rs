@@ -261,6 +261,9 @@ pub struct AxisSpectrum {
     pub output_asd_deg_s_rt_hz: Vec<f64>,
 }
 
+/// Records per axis: (axis, values).
+pub type AxisRecords = Vec<(Axis, Vec<f64>)>;
+
 /// A filtered log.
 #[derive(Debug, Clone)]
 pub struct FilteredLog {
@@ -279,7 +282,7 @@ pub struct FilteredLog {
     /// Remarks (an input that is not static).
     pub notes: Vec<String>,
     /// The angular acceleration solved from the array, rad/s², per axis (empty otherwise).
-    pub alpha_from_array_rad_s2: Vec<(Axis, Vec<f64>)>,
+    pub alpha_from_array_rad_s2: AxisRecords,
     /// The filtered rate of every axis, rad/s.
     pub outputs_rad_s: Vec<Vec<f64>>,
     /// The report's figures, when asked for.
@@ -333,32 +336,7 @@ pub fn filter_log(input: &LogFilterInput<'_>) -> Result<FilteredLog, LogFilterEr
         input.gyros.iter().map(|g| (g.axis, g.rate_rad_s)).collect();
 
     // The angular acceleration per axis, and where it came from.
-    let mut alpha_from_array = Vec::new();
-    let acceleration = match (&input.acceleration, kalman) {
-        (_, false) | (Acceleration::None, true) => None,
-        (Acceleration::Records(records), true) => Some(AccelerationOrigin::Records(
-            records
-                .iter()
-                .map(|r| (r.axis, r.column.to_string()))
-                .collect(),
-        )),
-        (
-            Acceleration::Array {
-                columns,
-                accel_m_s2,
-            },
-            true,
-        ) => {
-            alpha_from_array = rate_filter::angular_acceleration(platform, accel_m_s2, &gyro_cols)
-                .map_err(|source| LogFilterError::Array {
-                    platform: platform.name.clone(),
-                    source,
-                })?;
-            Some(AccelerationOrigin::Array(
-                columns.iter().map(|c| c.to_string()).collect(),
-            ))
-        }
-    };
+    let (acceleration, alpha_from_array) = acceleration(input, kalman, &gyro_cols)?;
     let alpha_of = |axis: Axis| -> &[f64] {
         match &input.acceleration {
             _ if !kalman => &[],
@@ -471,6 +449,43 @@ pub fn filter_log(input: &LogFilterInput<'_>) -> Result<FilteredLog, LogFilterEr
         outputs_rad_s: outputs,
         figures,
     })
+}
+
+/// Where the angular acceleration comes from, and the array's solution when it is solved
+/// (rad/s², per axis; empty otherwise).
+fn acceleration(
+    input: &LogFilterInput<'_>,
+    kalman: bool,
+    gyro_cols: &[(Axis, &[f64])],
+) -> Result<(Option<AccelerationOrigin>, AxisRecords), LogFilterError> {
+    let platform = input.platform;
+    let mut alpha_from_array = Vec::new();
+    let origin = match (&input.acceleration, kalman) {
+        (_, false) | (Acceleration::None, true) => None,
+        (Acceleration::Records(records), true) => Some(AccelerationOrigin::Records(
+            records
+                .iter()
+                .map(|r| (r.axis, r.column.to_string()))
+                .collect(),
+        )),
+        (
+            Acceleration::Array {
+                columns,
+                accel_m_s2,
+            },
+            true,
+        ) => {
+            alpha_from_array = rate_filter::angular_acceleration(platform, accel_m_s2, gyro_cols)
+                .map_err(|source| LogFilterError::Array {
+                platform: platform.name.clone(),
+                source,
+            })?;
+            Some(AccelerationOrigin::Array(
+                columns.iter().map(|c| c.to_string()).collect(),
+            ))
+        }
+    };
+    Ok((origin, alpha_from_array))
 }
 
 /// The noise levels of an axis's input and output after the start-up, and whether the input

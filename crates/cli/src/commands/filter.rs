@@ -26,6 +26,7 @@ use gyroaid_analysis::log_filter::{
     self, Acceleration, AlphaRecord, LogFilterError, LogFilterInput, NoiseOrigin, kind_name,
 };
 use gyroaid_analysis::platform::{FilterKind, Platform};
+use gyroaid_analysis::progress::Progress;
 use gyroaid_analysis::tune::{self, GyroRecord};
 use gyroaid_core::Axis;
 
@@ -210,33 +211,7 @@ pub fn run(args: &Args, ctx: &Context) -> anyhow::Result<()> {
         Acceleration::None
     };
 
-    // R and Q: the first of the flags, the static log, the platform file.
-    let noise = if let (Some(r), Some(q)) = (args.r_deg2_s2, args.q_deg2_s4) {
-        NoiseOrigin::given(r, q)
-    } else if args.paper_literal {
-        NoiseOrigin::PaperLiteral
-    } else if let (Some(static_log), true) = (&args.tune_from, kalman) {
-        let log = read_static_log(
-            &Input::from_arg(static_log),
-            &platform,
-            &args.read,
-            progress.as_ref(),
-        )?;
-        let tuning = tune::tune(
-            &log.table.source,
-            &log.platform,
-            &log.gyro_records(),
-            log.accel_records().as_deref(),
-        )
-        .map_err(|e| UsageError(e.to_string()))?;
-        NoiseOrigin::Measured {
-            log: static_log.clone(),
-            q_source: tuning.q_source,
-            noise: tuning.noise(),
-        }
-    } else {
-        NoiseOrigin::Platform(platform.filter.noise)
-    };
+    let noise = noise_origin(args, kalman, &platform, progress.as_ref())?;
     drop(progress);
 
     let filtered = log_filter::filter_log(&LogFilterInput {
@@ -277,6 +252,41 @@ pub fn run(args: &Args, ctx: &Context) -> anyhow::Result<()> {
         Ok(())
     } else {
         Ok(ctx.print_result(&result, || text::filter(&result))?)
+    }
+}
+
+/// Where `R` and `Q` come from: the first of `--r-deg2-s2`/`--q-deg2-s4`, `--paper-literal`,
+/// `--tune-from` (measured on that static log as `gyroaid tune` does), the platform file.
+fn noise_origin(
+    args: &Args,
+    kalman: bool,
+    platform: &Platform,
+    progress: &dyn Progress,
+) -> anyhow::Result<NoiseOrigin> {
+    if let (Some(r), Some(q)) = (args.r_deg2_s2, args.q_deg2_s4) {
+        return Ok(NoiseOrigin::given(r, q));
+    }
+    if args.paper_literal {
+        return Ok(NoiseOrigin::PaperLiteral);
+    }
+    match &args.tune_from {
+        Some(static_log) if kalman => {
+            let log =
+                read_static_log(&Input::from_arg(static_log), platform, &args.read, progress)?;
+            let tuning = tune::tune(
+                &log.table.source,
+                &log.platform,
+                &log.gyro_records(),
+                log.accel_records().as_deref(),
+            )
+            .map_err(|e| UsageError(e.to_string()))?;
+            Ok(NoiseOrigin::Measured {
+                log: static_log.clone(),
+                q_source: tuning.q_source,
+                noise: tuning.noise(),
+            })
+        }
+        _ => Ok(NoiseOrigin::Platform(platform.filter.noise)),
     }
 }
 

@@ -12,7 +12,7 @@
 use std::path::PathBuf;
 
 use gyroaid_analysis::filter_response::{self, ResponseFilter, Responses, SensorModels};
-use gyroaid_analysis::platform::NoiseSource;
+use gyroaid_analysis::platform::{NoiseSource, Platform};
 use gyroaid_analysis::rate_filter::{self, RateFilterSpec, Reading};
 use gyroaid_analysis::sim::dynamics::Response as SensorResponse;
 use gyroaid_core::Axis;
@@ -230,90 +230,12 @@ fn compute(args: &Args) -> anyhow::Result<Responses> {
     let freqs = frequencies(args, fs)?;
     let axis: Axis = args.axis.into();
 
-    // R and Q (SI) of the Kalman filters, with their source.
     let noise = if needs_noise {
-        Some(
-            if let (Some(r), Some(q)) = (args.r_deg2_s2, args.q_deg2_s4) {
-                if !(r.is_finite() && r > 0.0 && q.is_finite() && q > 0.0) {
-                    return Err(UsageError(format!(
-                        "--r-deg2-s2 and --q-deg2-s4 must be positive, got {r} and {q}"
-                    ))
-                    .into());
-                }
-                (
-                    r * RAD_PER_DEG * RAD_PER_DEG,
-                    q * RAD_PER_DEG * RAD_PER_DEG,
-                    Reading::Physical,
-                    format!("--r-deg2-s2 {r} --q-deg2-s4 {q}"),
-                )
-            } else if args.paper_literal {
-                (
-                    NoiseSource::PAPER_R,
-                    NoiseSource::PAPER_Q,
-                    Reading::PaperLiteral,
-                    "the paper's printed R = 35, Q = 0.3 per step (Γ = 1)".to_string(),
-                )
-            } else {
-                let p = platform.as_ref().expect("loaded when noise is needed");
-                let spec = rate_filter::spec_noise(p)
-                    .map_err(|e| UsageError(format!("platform `{}`: {e}", p.name)))?;
-                let n = spec.iter().find(|n| n.axis == axis).ok_or_else(|| {
-                    UsageError(format!(
-                        "platform `{}` has no {axis} axis (choose --axis)",
-                        p.name
-                    ))
-                })?;
-                match p.filter.noise {
-                    NoiseSource::Explicit {
-                        r_rad2_s2,
-                        q_rad2_s4,
-                    } => (
-                        r_rad2_s2,
-                        q_rad2_s4,
-                        Reading::Physical,
-                        format!("platform `{}`, [filter] r and q", p.name),
-                    ),
-                    NoiseSource::PaperLiteral => (
-                        NoiseSource::PAPER_R,
-                        NoiseSource::PAPER_Q,
-                        Reading::PaperLiteral,
-                        format!("platform `{}`, paper-literal R and Q", p.name),
-                    ),
-                    NoiseSource::Specs => (
-                        n.r_rad2_s2,
-                        n.q_rad2_s4,
-                        Reading::Physical,
-                        format!(
-                            "platform `{}` specifications ({axis} axis) at {fs} Hz",
-                            p.name
-                        ),
-                    ),
-                }
-            },
-        )
+        Some(kalman_noise(args, platform.as_ref(), axis, fs)?)
     } else {
         None
     };
-    let bias_q_per_step = {
-        let sigma = match (args.bias_rw_deg_s2_rt_s, &platform) {
-            (Some(s), _) => s * RAD_PER_DEG,
-            (None, Some(p)) => p.filter.bias_random_walk_rad_s2_rt_s,
-            (None, None) => {
-                load_platform(args.platform.as_deref())?
-                    .platform
-                    .filter
-                    .bias_random_walk_rad_s2_rt_s
-            }
-        };
-        if !(sigma.is_finite() && sigma > 0.0) {
-            return Err(UsageError(format!(
-                "--bias-rw-deg-s2-rt-s must be positive, got {}",
-                sigma * DEG_PER_RAD
-            ))
-            .into());
-        }
-        sigma * sigma / fs
-    };
+    let bias_q_per_step = bias_q_per_step(args, platform.as_ref(), fs)?;
 
     let filters: Vec<ResponseFilter> = args
         .filter
@@ -350,8 +272,112 @@ fn compute(args: &Args) -> anyhow::Result<Responses> {
             }
         })
         .collect();
-    let sensors = if args.total {
-        let p = platform.as_ref().expect("loaded for --total");
+    let sensors = sensors(args, platform.as_ref(), axis);
+    let name = platform
+        .filter(|_| needs_noise || args.total)
+        .map(|p| p.name);
+    filter_response::responses(&filters, fs, &freqs, sensors.as_ref(), name)
+        .map_err(|e| UsageError(format!("--filter {e}")).into())
+}
+
+/// `R` and `Q` (SI) of the Kalman filters, their reading and where they came from, in the
+/// words of the command line: the first of `--r-deg2-s2`/`--q-deg2-s4`, `--paper-literal`,
+/// and the platform's `[filter]` noise source on `axis` at `fs`.
+fn kalman_noise(
+    args: &Args,
+    platform: Option<&Platform>,
+    axis: Axis,
+    fs: f64,
+) -> anyhow::Result<(f64, f64, Reading, String)> {
+    Ok(
+        if let (Some(r), Some(q)) = (args.r_deg2_s2, args.q_deg2_s4) {
+            if !(r.is_finite() && r > 0.0 && q.is_finite() && q > 0.0) {
+                return Err(UsageError(format!(
+                    "--r-deg2-s2 and --q-deg2-s4 must be positive, got {r} and {q}"
+                ))
+                .into());
+            }
+            (
+                r * RAD_PER_DEG * RAD_PER_DEG,
+                q * RAD_PER_DEG * RAD_PER_DEG,
+                Reading::Physical,
+                format!("--r-deg2-s2 {r} --q-deg2-s4 {q}"),
+            )
+        } else if args.paper_literal {
+            (
+                NoiseSource::PAPER_R,
+                NoiseSource::PAPER_Q,
+                Reading::PaperLiteral,
+                "the paper's printed R = 35, Q = 0.3 per step (Γ = 1)".to_string(),
+            )
+        } else {
+            let p = platform.expect("loaded when noise is needed");
+            let spec = rate_filter::spec_noise(p)
+                .map_err(|e| UsageError(format!("platform `{}`: {e}", p.name)))?;
+            let n = spec.iter().find(|n| n.axis == axis).ok_or_else(|| {
+                UsageError(format!(
+                    "platform `{}` has no {axis} axis (choose --axis)",
+                    p.name
+                ))
+            })?;
+            match p.filter.noise {
+                NoiseSource::Explicit {
+                    r_rad2_s2,
+                    q_rad2_s4,
+                } => (
+                    r_rad2_s2,
+                    q_rad2_s4,
+                    Reading::Physical,
+                    format!("platform `{}`, [filter] r and q", p.name),
+                ),
+                NoiseSource::PaperLiteral => (
+                    NoiseSource::PAPER_R,
+                    NoiseSource::PAPER_Q,
+                    Reading::PaperLiteral,
+                    format!("platform `{}`, paper-literal R and Q", p.name),
+                ),
+                NoiseSource::Specs => (
+                    n.r_rad2_s2,
+                    n.q_rad2_s4,
+                    Reading::Physical,
+                    format!(
+                        "platform `{}` specifications ({axis} axis) at {fs} Hz",
+                        p.name
+                    ),
+                ),
+            }
+        },
+    )
+}
+
+/// The bias-aware filter's bias random walk per step, (rad/s²)²: `--bias-rw-deg-s2-rt-s`, else
+/// the platform's.
+fn bias_q_per_step(args: &Args, platform: Option<&Platform>, fs: f64) -> anyhow::Result<f64> {
+    let sigma = match (args.bias_rw_deg_s2_rt_s, platform) {
+        (Some(s), _) => s * RAD_PER_DEG,
+        (None, Some(p)) => p.filter.bias_random_walk_rad_s2_rt_s,
+        (None, None) => {
+            load_platform(args.platform.as_deref())?
+                .platform
+                .filter
+                .bias_random_walk_rad_s2_rt_s
+        }
+    };
+    if !(sigma.is_finite() && sigma > 0.0) {
+        return Err(UsageError(format!(
+            "--bias-rw-deg-s2-rt-s must be positive, got {}",
+            sigma * DEG_PER_RAD
+        ))
+        .into());
+    }
+    Ok(sigma * sigma / fs)
+}
+
+/// With `--total`, the platform's gyro on `axis` and its first accelerometer as the sensors
+/// between the true rate and the filters.
+fn sensors(args: &Args, platform: Option<&Platform>, axis: Axis) -> Option<SensorModels> {
+    if args.total {
+        let p = platform.expect("loaded for --total");
         Some(SensorModels {
             gyro: p
                 .gyro_on(axis)
@@ -365,10 +391,5 @@ fn compute(args: &Args) -> anyhow::Result<Responses> {
         })
     } else {
         None
-    };
-    let name = platform
-        .filter(|_| needs_noise || args.total)
-        .map(|p| p.name);
-    filter_response::responses(&filters, fs, &freqs, sensors.as_ref(), name)
-        .map_err(|e| UsageError(format!("--filter {e}")).into())
+    }
 }

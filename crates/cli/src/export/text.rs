@@ -163,6 +163,54 @@ fn tau_cell(t: &Option<TermOut>) -> String {
 
 /// `gyroaid noise`: one row per quantity, one column per analysed column.
 pub fn noise(r: &NoiseResult) -> String {
+    let rows = noise_rows(r);
+    let width = |s: &str| s.chars().count();
+    let lw = rows.iter().map(|r| width(&r.0)).max().unwrap_or(0);
+    let uw = rows.iter().map(|r| width(&r.1)).max().unwrap_or(0);
+    let cw: Vec<usize> = (0..r.columns.len())
+        .map(|i| {
+            rows.iter()
+                .filter_map(|row| row.2.get(i).map(|s| width(s)))
+                .chain([width(&r.columns[i].column)])
+                .max()
+                .unwrap_or(0)
+        })
+        .collect();
+    let pad = |s: &str, w: usize| format!("{s}{}", " ".repeat(w.saturating_sub(width(s))));
+    let mut s = format!(
+        "Noise of {}: {} samples at {} Hz ({} s); Welch {} × {} samples ({} Hz bins); {} over {} τ\n\n",
+        r.source,
+        r.samples,
+        sig4(r.sample_rate_hz),
+        sig4(r.duration_s),
+        r.settings.segments,
+        r.settings.nperseg,
+        sig4(r.settings.resolution_hz),
+        r.settings.kind.name().to_ascii_uppercase(),
+        r.settings.taus
+    );
+    let mut head = format!("{}  {}", pad("", lw), pad("", uw));
+    for (i, c) in r.columns.iter().enumerate() {
+        head.push_str(&format!("  {}", pad(&c.column, cw[i])));
+    }
+    s.push_str(head.trim_end());
+    s.push('\n');
+    for (label, unit, cells) in &rows {
+        let mut line = format!("{}  {}", pad(label, lw), pad(unit, uw));
+        for (i, cell) in cells.iter().enumerate() {
+            line.push_str(&format!("  {}", pad(cell, cw[i])));
+        }
+        s.push_str(line.trim_end());
+        s.push('\n');
+    }
+    s.push_str(
+        "\nN is IEEE-952's coefficient (AVAR = N²/τ, ADEV(1 s) = N); the one-sided white density is √2·N. \
+         Terms come from the overlapping Allan deviation; uncertainties are 1 σ.\n\n",
+    );
+    s
+}
+/// The rows of the noise table: (label, unit, one cell per column).
+fn noise_rows(r: &NoiseResult) -> Vec<(String, String, Vec<String>)> {
     let mut rows: Vec<(String, String, Vec<String>)> = Vec::new();
     let mut row = |label: &str, unit: &str, f: &dyn Fn(&ColumnNoise) -> String| {
         rows.push((
@@ -265,50 +313,7 @@ pub fn noise(r: &NoiseResult) -> String {
             .collect(),
     ));
 
-    let width = |s: &str| s.chars().count();
-    let lw = rows.iter().map(|r| width(&r.0)).max().unwrap_or(0);
-    let uw = rows.iter().map(|r| width(&r.1)).max().unwrap_or(0);
-    let cw: Vec<usize> = (0..r.columns.len())
-        .map(|i| {
-            rows.iter()
-                .filter_map(|row| row.2.get(i).map(|s| width(s)))
-                .chain([width(&r.columns[i].column)])
-                .max()
-                .unwrap_or(0)
-        })
-        .collect();
-    let pad = |s: &str, w: usize| format!("{s}{}", " ".repeat(w.saturating_sub(width(s))));
-    let mut s = format!(
-        "Noise of {}: {} samples at {} Hz ({} s); Welch {} × {} samples ({} Hz bins); {} over {} τ\n\n",
-        r.source,
-        r.samples,
-        sig4(r.sample_rate_hz),
-        sig4(r.duration_s),
-        r.settings.segments,
-        r.settings.nperseg,
-        sig4(r.settings.resolution_hz),
-        r.settings.kind.name().to_ascii_uppercase(),
-        r.settings.taus
-    );
-    let mut head = format!("{}  {}", pad("", lw), pad("", uw));
-    for (i, c) in r.columns.iter().enumerate() {
-        head.push_str(&format!("  {}", pad(&c.column, cw[i])));
-    }
-    s.push_str(head.trim_end());
-    s.push('\n');
-    for (label, unit, cells) in &rows {
-        let mut line = format!("{}  {}", pad(label, lw), pad(unit, uw));
-        for (i, cell) in cells.iter().enumerate() {
-            line.push_str(&format!("  {}", pad(cell, cw[i])));
-        }
-        s.push_str(line.trim_end());
-        s.push('\n');
-    }
-    s.push_str(
-        "\nN is IEEE-952's coefficient (AVAR = N²/τ, ADEV(1 s) = N); the one-sided white density is √2·N. \
-         Terms come from the overlapping Allan deviation; uncertainties are 1 σ.\n\n",
-    );
-    s
+    rows
 }
 
 /// `gyroaid delay`: per signal and frequency the delay, phase and gain with their standard

@@ -33,6 +33,33 @@ pub fn array_eval(e: &ArrayEvaluation, log: &str, command_line: &[String]) -> Re
     );
     report.command_line(command_line.iter().cloned());
 
+    {
+        let s = report.section("Summary");
+        if let Some(a) = e.units.first().and_then(|u| u.axes.first()) {
+            s.paragraph(crate::export::text::physics_sentence(e, a));
+            s.paragraph(format!("Decision for that axis: {}.", a.decision));
+        }
+        let fallbacks: usize = e
+            .units
+            .iter()
+            .flat_map(|u| &u.axes)
+            .filter(|a| a.fallback)
+            .count();
+        let total: usize = e.units.iter().map(|u| u.axes.len()).sum();
+        s.paragraph(format!(
+            "The automatic tuning fell back to the raw gyro on {fallbacks} of {total} unit axes: there, fusing the \
+             accelerometers did not lower the error on held-out still data, or lowered it but raised the error in motion, \
+             so the gyro is passed through (K = 1) and the output is never worse than raw on data the tuning did not see."
+        ));
+        s.table(errors_table(e));
+        s.table(tuning_table(e));
+    }
+    signals(&mut report, e);
+    report
+}
+
+/// The error RMS of every filter against the leave-one-out reference.
+fn errors_table(e: &ArrayEvaluation) -> Table {
     let mut t = Table::new("Error RMS against the leave-one-out reference");
     t.column("Unit", "")
         .column("Axis", "")
@@ -78,6 +105,11 @@ pub fn array_eval(e: &ArrayEvaluation, log: &str, command_line: &[String]) -> Re
          (σ/√(n−1)), the same for every filter. Green: held-out still error not above the raw gyro's.",
     );
 
+    t
+}
+
+/// The tuning of every unit axis from the still data, and what it implies.
+fn tuning_table(e: &ArrayEvaluation) -> Table {
     let mut phys = Table::new("Tuning from the still data, and what it implies");
     phys.column("Unit", "")
         .column("Axis", "")
@@ -122,27 +154,11 @@ pub fn array_eval(e: &ArrayEvaluation, log: &str, command_line: &[String]) -> Re
          solution, 2σ_a²/L² for one pair). Process noise T²Q per step (physical reading). Steady gain from the scalar \
          Riccati equation; crossover −ln(1−K)/(2πT); predicted ratio √((1−K)P⁻/R) of the fused error to the raw gyro's.",
     );
-    {
-        let s = report.section("Summary");
-        if let Some(a) = e.units.first().and_then(|u| u.axes.first()) {
-            s.paragraph(crate::export::text::physics_sentence(e, a));
-            s.paragraph(format!("Decision for that axis: {}.", a.decision));
-        }
-        let fallbacks: usize = e
-            .units
-            .iter()
-            .flat_map(|u| &u.axes)
-            .filter(|a| a.fallback)
-            .count();
-        let total: usize = e.units.iter().map(|u| u.axes.len()).sum();
-        s.paragraph(format!(
-            "The automatic tuning fell back to the raw gyro on {fallbacks} of {total} unit axes: there, fusing the \
-             accelerometers did not lower the error on held-out still data, or lowered it but raised the error in motion, \
-             so the gyro is passed through (K = 1) and the output is never worse than raw on data the tuning did not see."
-        ));
-        s.table(t);
-        s.table(phys);
-    }
+    phys
+}
+
+/// Two seconds of each axis of the first unit around its largest rate.
+fn signals(report: &mut Report, e: &ArrayEvaluation) {
     if let Some(u) = e.units.first() {
         let s = report.section(format!("Signals of unit {}", u.unit));
         for a in &u.axes {
@@ -170,12 +186,11 @@ pub fn array_eval(e: &ArrayEvaluation, log: &str, command_line: &[String]) -> Re
                 fig.plot().line(name, &time, &y);
             }
             fig.caption(
-                "Reference (mean of the other gyros), the unit's raw gyro and the two fused outputs. Gaps: excluded rows.",
-            );
+            "Reference (mean of the other gyros), the unit's raw gyro and the two fused outputs. Gaps: excluded rows.",
+        );
             s.figure(fig);
         }
     }
-    report
 }
 
 /// rad → deg.

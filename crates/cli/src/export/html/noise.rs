@@ -57,6 +57,18 @@ pub fn noise(r: &NoiseResult, command_line: &[String]) -> Report {
     }
     report.command_line(command_line.iter().cloned());
 
+    {
+        let s = report.section("Summary");
+        s.table(levels_table(r));
+        s.table(terms_table(r));
+    }
+    spectra(&mut report, r);
+    allan(&mut report, r);
+    report
+}
+
+/// The noise levels of every column, with the Kalman `R`.
+fn levels_table(r: &NoiseResult) -> ReportTable {
     let mut levels = ReportTable::new("Noise levels");
     levels
         .column("Column", "")
@@ -89,6 +101,11 @@ pub fn noise(r: &NoiseResult, command_line: &[String]) -> Report {
         "Kalman R = (√2·N)²·fs/2, the per-sample variance of white rate noise with the measured angle random walk N.",
     );
 
+    levels
+}
+
+/// The IEEE-952 terms of every column, both ways.
+fn terms_table(r: &NoiseResult) -> ReportTable {
     let mut terms = ReportTable::new("IEEE Std 952 noise terms");
     terms
         .column("Column", "")
@@ -131,64 +148,63 @@ pub fn noise(r: &NoiseResult, command_line: &[String]) -> Report {
          Fit: weighted non-negative least squares of the five-term AVAR model; τ range where each term dominates.",
     );
 
-    {
-        let s = report.section("Summary");
-        s.table(levels);
-        s.table(terms);
+    terms
+}
+
+/// The amplitude spectral densities.
+fn spectra(report: &mut Report, r: &NoiseResult) {
+    let s = report.section("Spectra");
+    let mut fig = Figure::psd("Amplitude spectral density", "°/s", Density::Amplitude);
+    for c in &r.columns {
+        // Skip the DC bin (log axis).
+        fig.plot().line(
+            &c.column,
+            &c.spectrum.frequency_hz[1..],
+            &c.spectrum.asd_deg_s_rt_hz[1..],
+        );
     }
-    {
-        let s = report.section("Spectra");
-        let mut fig = Figure::psd("Amplitude spectral density", "°/s", Density::Amplitude);
-        for c in &r.columns {
-            // Skip the DC bin (log axis).
-            fig.plot().line(
-                &c.column,
-                &c.spectrum.frequency_hz[1..],
-                &c.spectrum.asd_deg_s_rt_hz[1..],
+    fig.caption(format!(
+        "Welch, {} window, {} samples per segment ({} Hz bins), one-sided.",
+        r.settings.window,
+        r.settings.nperseg,
+        sig4(r.settings.resolution_hz)
+    ));
+    s.figure(fig);
+}
+
+/// Per column, the Allan deviation with its intervals, the fitted model and the slope lines.
+fn allan(report: &mut Report, r: &NoiseResult) {
+    let s = report.section("Allan deviation and IEEE-952 terms");
+    for c in &r.columns {
+        let mut fig = Figure::allan(format!("{}: {:?}", c.column, r.settings.kind), "°/s");
+        let tau: Vec<f64> = c.deviation.iter().map(|p| p.tau_s).collect();
+        let dev: Vec<f64> = c.deviation.iter().map(|p| p.deviation_deg_s).collect();
+        let lo: Vec<f64> = c
+            .deviation
+            .iter()
+            .map(|p| p.ci_low_deg_s.unwrap_or(f64::NAN))
+            .collect();
+        let hi: Vec<f64> = c
+            .deviation
+            .iter()
+            .map(|p| p.ci_high_deg_s.unwrap_or(f64::NAN))
+            .collect();
+        fig.plot().add(
+            Series::line_points(format!("{:?}", r.settings.kind), &tau, &dev).errors(&lo, &hi),
+        );
+        fig.plot()
+            .add(Series::line("five-term fit", &tau, &c.figure.model_deg_s).dash(Dash::Dashed));
+        for l in &c.figure.slope_lines {
+            fig.plot().slope_line(
+                l.tau_s,
+                l.deviation_deg_s,
+                l.slope,
+                format!("{} = {} {}", l.symbol, sig4(l.value), l.unit),
             );
         }
-        fig.caption(format!(
-            "Welch, {} window, {} samples per segment ({} Hz bins), one-sided.",
-            r.settings.window,
-            r.settings.nperseg,
-            sig4(r.settings.resolution_hz)
-        ));
+        fig.caption(
+            "Points with 1-σ intervals; dashed: the weighted five-term fit; marked lines: the IEEE-952 slope-line readings.",
+        );
         s.figure(fig);
     }
-    {
-        let s = report.section("Allan deviation and IEEE-952 terms");
-        for c in &r.columns {
-            let mut fig = Figure::allan(format!("{}: {:?}", c.column, r.settings.kind), "°/s");
-            let tau: Vec<f64> = c.deviation.iter().map(|p| p.tau_s).collect();
-            let dev: Vec<f64> = c.deviation.iter().map(|p| p.deviation_deg_s).collect();
-            let lo: Vec<f64> = c
-                .deviation
-                .iter()
-                .map(|p| p.ci_low_deg_s.unwrap_or(f64::NAN))
-                .collect();
-            let hi: Vec<f64> = c
-                .deviation
-                .iter()
-                .map(|p| p.ci_high_deg_s.unwrap_or(f64::NAN))
-                .collect();
-            fig.plot().add(
-                Series::line_points(format!("{:?}", r.settings.kind), &tau, &dev).errors(&lo, &hi),
-            );
-            fig.plot()
-                .add(Series::line("five-term fit", &tau, &c.figure.model_deg_s).dash(Dash::Dashed));
-            for l in &c.figure.slope_lines {
-                fig.plot().slope_line(
-                    l.tau_s,
-                    l.deviation_deg_s,
-                    l.slope,
-                    format!("{} = {} {}", l.symbol, sig4(l.value), l.unit),
-                );
-            }
-            fig.caption(
-                "Points with 1-σ intervals; dashed: the weighted five-term fit; marked lines: the IEEE-952 slope-line readings.",
-            );
-            s.figure(fig);
-        }
-    }
-    report
 }

@@ -3,7 +3,7 @@
 
 use gyroaid_analysis::stabilize::StabilizeReport;
 
-use crate::report::{Axis, Cell, Figure, Report, Table, format_sig};
+use crate::report::{Axis, Cell, Figure, Report, Section, Table, format_sig};
 
 /// `gyroaid stabilize`'s report.
 pub fn stabilize(r: &StabilizeReport, command_line: &[String]) -> Report {
@@ -123,7 +123,14 @@ pub fn stabilize_section(report: &mut Report, r: &StabilizeReport) {
     );
     fc.plot().bar_group("crossover", &fc_best).bar_values(3);
     s.figure(fc);
-    // Say in numbers whether the paper's ordering holds in this jitter band, and why.
+    paper_ordering(s, r);
+    for n in &r.notes {
+        s.note(n);
+    }
+}
+
+/// Says in numbers whether the paper's ordering (Fig. 10) holds in this jitter band, and why.
+fn paper_ordering(s: &mut Section, r: &StabilizeReport) {
     let noise_of = |prefix: &str| {
         r.filters
             .iter()
@@ -156,8 +163,5 @@ pub fn stabilize_section(report: &mut Report, r: &StabilizeReport) {
                  {kalman:.1} µrad (crossover {crossover_hz:.1} Hz, K = {k:.4}), the paper's Fig. 10 ordering."
             ));
         }
-    }
-    for n in &r.notes {
-        s.note(n);
     }
 }
