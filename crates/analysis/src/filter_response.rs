@@ -14,8 +14,8 @@ use gyroaid_core::units::DEG_PER_RAD;
 use num_complex::Complex64;
 use serde::Serialize;
 
+use crate::platform::Response as SensorResponse;
 use crate::rate_filter::{AxisFilter, RateFilterError, RateFilterSpec};
-use crate::sim::dynamics::Response as SensorResponse;
 
 /// A filter to evaluate.
 #[derive(Debug, Clone)]
@@ -233,7 +233,7 @@ fn describe(r: &SensorResponse) -> String {
 }
 
 /// A sensor's continuous-time bandwidth model at `f` and its continuous phase (rad): the
-/// simulator's own model (`sim::dynamics::Response::complex_response`).
+/// simulator's own model (`platform::Response::complex_response`).
 fn sensor(r: &SensorResponse, f: f64) -> (Complex64, f64) {
     r.complex_response(f)
 }

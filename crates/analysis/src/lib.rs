@@ -23,3 +23,4 @@ pub mod reproduce;
 pub mod sim;
 pub mod stabilize;
 pub mod tune;
+mod vec3;

@@ -12,9 +12,9 @@
 use std::path::PathBuf;
 
 use gyroaid_analysis::filter_response::{self, ResponseFilter, Responses, SensorModels};
+use gyroaid_analysis::platform::Response as SensorResponse;
 use gyroaid_analysis::platform::{NoiseSource, Platform};
 use gyroaid_analysis::rate_filter::{self, RateFilterSpec, Reading};
-use gyroaid_analysis::sim::dynamics::Response as SensorResponse;
 use gyroaid_core::Axis;
 use gyroaid_core::units::{DEG_PER_RAD, RAD_PER_DEG};
 
