@@ -554,6 +554,9 @@ pub struct FilterAxisResult {
     pub axis: Axis,
     /// Steady-state Kalman gain `K` (Kalman cases).
     pub kalman_gain: Option<f64>,
+    /// Its crossover `−ln(1 − K)·fs/(2π)`, Hz (the report's words; not in the JSON).
+    #[serde(skip)]
+    pub kalman_crossover_hz: Option<f64>,
     /// At the nominal controller gain (the same for every filter).
     pub same_gain: OperatingPoint,
     /// At the highest gain keeping the target phase margin (None: no gain does).
@@ -697,6 +700,9 @@ pub fn compare(
             axes.push(FilterAxisResult {
                 axis: cfg.axes[i],
                 kalman_gain: an.kalman_gain(),
+                kalman_crossover_hz: an
+                    .kalman_gain()
+                    .map(|k| -(1.0 - k).ln() * cfg.platform.sample_rate_hz / std::f64::consts::TAU),
                 same_gain: same,
                 max_crossover: max,
             });

@@ -1,25 +1,12 @@
 //! `gyroaid tune`: the Kalman filter's `R` and `Q` for a platform from a static log.
 //!
-//! For each platform axis:
-//!
-//! - **R**, the variance of one gyro sample, is the variance of the gyro record after removing
-//!   its least-squares straight line (the bias and a slow drift are not noise). A second
-//!   estimate comes from the Welch density `N` (periodic Hann, 50 % overlap, mean over
-//!   1 Hz … fs/4), `R = N² · fs/2`, which equals the first for white noise; a large difference
-//!   says the noise is not white (a band-limited gyro, or motion in the record).
-//! - **Q**, the variance of one sample of the measured angular acceleration, is the variance
-//!   (after the same detrend) of the angular acceleration the array solver makes from the
-//!   log's accelerometer columns (centripetal term from the gyros). When the log has no
-//!   accelerometer columns, or the platform no accelerometers, `Q` comes from the specs.
-//! - From `R`, `Q` and `T = 1/fs`: the steady-state gain `K` of the scalar Riccati equation
-//!   (`P⁻ = (q + √(q² + 4qR))/2`, `q = T²Q`, `K = P⁻/(P⁻ + R)`), the crossover
-//!   `−ln(1 − K)/(2πT)` and the output's white-noise level
-//!   `σ² = R K/(2 − K) + (1 − K)² T² Q / (1 − (1 − K)²)` as `σ/√(fs/2)`.
-//!
-//! It prints these beside the values the platform's specifications give, and a `[filter]`
-//! table with `noise_source = "explicit"` to paste into the platform file (`--out FILE.toml`
-//! writes it). Units at the edges: (°/s)² and (°/s²)². The measurement is
-//! [`gyroaid_analysis::tune`]; the table is [`crate::export::toml::filter_table`].
+//! The measurement is [`gyroaid_analysis::tune`] (R from the detrended gyro and, as a check of
+//! whiteness, from its Welch density; Q from the accelerometer array, or the specs when the log
+//! has no accelerometer columns; the gain, crossover and output level they give). This command
+//! reads the log ([`crate::io::log::read_static_log`]), prints the values beside the specs' and
+//! a `[filter]` table with `noise_source = "explicit"` to paste into the platform file
+//! (`--out FILE.toml` writes it, [`crate::export::toml::filter_table`]). Units at the edges:
+//! (°/s)² and (°/s²)².
 
 use std::path::PathBuf;
 

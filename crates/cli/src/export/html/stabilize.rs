@@ -142,12 +142,16 @@ fn paper_ordering(s: &mut Section, r: &StabilizeReport) {
                         .jitter_simulated
                         .as_ref()
                         .unwrap_or(&a.same_gain.jitter_predicted);
-                    (j.noise_jitter_rms_urad, a.kalman_gain)
+                    (
+                        j.noise_jitter_rms_urad,
+                        a.kalman_gain.zip(a.kalman_crossover_hz),
+                    )
                 })
             })
     };
-    if let (Some((raw, _)), Some((kalman, Some(k)))) = (noise_of("raw"), noise_of("Kalman, CF-1")) {
-        let crossover_hz = -(1.0 - k).ln() * r.sample_rate_hz / std::f64::consts::TAU;
+    if let (Some((raw, _)), Some((kalman, Some((k, crossover_hz))))) =
+        (noise_of("raw"), noise_of("Kalman, CF-1"))
+    {
         if kalman > raw {
             s.warning(format!(
                 "In this jitter band (above {} Hz) the Kalman filter with CF-1-class accelerometers raises the \
