@@ -74,7 +74,7 @@ pub struct FilterResponse {
     pub parameters: RateFilterSpec,
     /// Steady-state gain K of a Kalman filter (`[k_rate, k_bias]` for the bias-aware one).
     pub steady_gain: Option<[f64; 2]>,
-    /// The Kalman filter's crossover `K·fs/(2π)`, Hz.
+    /// The Kalman filter's crossover `−ln(1 − K)·fs/(2π)`, Hz.
     pub crossover_hz: Option<f64>,
     /// Where R and Q came from.
     pub noise_source: Option<String>,
@@ -209,7 +209,7 @@ pub fn responses(
             label: parameters.label(),
             parameters,
             steady_gain,
-            crossover_hz: steady_gain.filter(|_| kalman).map(|k| k[0] * fs / TAU),
+            crossover_hz: filter.crossover_hz(),
             noise_source: f.noise_source.clone().filter(|_| kalman),
             paths,
         });

@@ -22,6 +22,7 @@
 //! ([`Tuning`]) carries its units in its field names, in degrees as a user reads them.
 
 use gyroaid_core::Axis;
+use gyroaid_core::filter::crossover_hz;
 use gyroaid_core::kalman::steady_state;
 use gyroaid_core::units::{DEG_PER_RAD, RAD_PER_DEG};
 use serde::Serialize;
@@ -175,7 +176,7 @@ impl Tuning {
 pub fn steady(r: f64, q: f64, fs: f64) -> (f64, f64, f64) {
     let t = 1.0 / fs;
     let (_, k) = steady_state(t * t * q, r);
-    let fc = -(1.0 - k).ln() / (std::f64::consts::TAU * t);
+    let fc = crossover_hz(k, fs);
     (k, fc, closed_form_sigma(r, q, k, t))
 }
 

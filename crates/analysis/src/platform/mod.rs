@@ -35,7 +35,6 @@
 
 mod default;
 mod error;
-mod filter_kind;
 mod keys;
 mod model;
 mod render;
@@ -47,10 +46,11 @@ mod validate;
 #[cfg(test)]
 mod tests;
 
+/// Which filter the platform runs (one list for the whole tool).
+pub use crate::filter_kind::FilterKind;
 pub use default::default_platform_toml;
 pub use error::PlatformError;
 pub(crate) use error::line_column;
-pub use filter_kind::FilterKind;
 pub use keys::MAX_SAMPLE_RATE_HZ;
 pub use model::{FilterSettings, LogSettings, NoiseSource, Platform};
 pub use render::render_commented;

@@ -380,7 +380,7 @@ pub fn response(r: &Responses) -> String {
                 "; steady-state gain K = {:.5}{}",
                 k[0],
                 f.crossover_hz
-                    .map(|c| format!(", crossover K·fs/2π ≈ {c:.2} Hz"))
+                    .map(|c| format!(", crossover −ln(1 − K)·fs/2π = {c:.2} Hz"))
                     .unwrap_or_default()
             ));
         }

@@ -7,7 +7,6 @@
 //!   written as `null` (JSON has no such numbers; serde_json's behaviour);
 //! - output is pretty-printed with two-space indents and ends in a newline.
 
-use std::io::Write;
 use std::path::{Path, PathBuf};
 
 use serde::Serialize;
@@ -37,16 +36,7 @@ pub fn to_pretty_string<T: Serialize + ?Sized>(value: &T) -> Result<String, Outp
 
 /// Prints pretty JSON to standard output (for `--json`).
 pub fn print_json<T: Serialize + ?Sized>(value: &T) -> Result<(), OutputError> {
-    let text = to_pretty_string(value)?;
-    let stdout = std::io::stdout();
-    let mut lock = stdout.lock();
-    lock.write_all(text.as_bytes())
-        .and_then(|_| lock.flush())
-        .map_err(|cause| OutputError::Io {
-            path: PathBuf::from("<stdout>"),
-            action: "write",
-            cause,
-        })
+    super::output::print_text(&to_pretty_string(value)?)
 }
 
 impl OutputDir {
