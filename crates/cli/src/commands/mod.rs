@@ -1,5 +1,12 @@
-//! The subcommands: each takes its parsed flags and a [`Context`], does its work through the
-//! library crates, and renders one result model as text, JSON, CSV and HTML.
+//! The subcommands. Each one is a leaf: it validates its flags into a configuration, reads
+//! through [`crate::io`], calls the analysis in `gyroaid-analysis`, and hands the result to the
+//! exporters of [`crate::export`] (terminal text, JSON, CSV, HTML). No command imports
+//! another; what two of them share lives in `io` or `export`.
+//!
+//! What goes where on the terminal is decided here, once ([`Context`]): standard output gets
+//! the result (JSON with `--json`, else the text table), standard error the progress bars and
+//! the one-line summaries; `-q` keeps only what was asked for (`--json`, data to `--out -`)
+//! and the errors.
 
 pub mod array_eval;
 pub mod calibrate;
@@ -16,7 +23,9 @@ pub mod tune;
 use std::io::Write;
 
 use gyroaid_analysis::progress::{NoProgress, Progress};
+use serde::Serialize;
 
+use crate::io::OutputError;
 use crate::io::progress::TerminalProgress;
 
 /// What every command gets besides its own flags.
@@ -24,7 +33,8 @@ use crate::io::progress::TerminalProgress;
 pub struct Context {
     /// `--json`: results as JSON on standard output.
     pub json: bool,
-    /// `--quiet`: nothing on standard error but errors.
+    /// `--quiet`: nothing on standard error but errors, nothing on standard output but what
+    /// was asked for.
     pub quiet: bool,
     /// The command line, for reports.
     pub command_line: Vec<String>,
@@ -46,53 +56,20 @@ impl Context {
             let _ = writeln!(std::io::stderr(), "{text}");
         }
     }
-}
 
-/// Stages a CSV of numeric columns with the given header cells (units in brackets) into `out`.
-/// Numbers are written by `ryu` (shortest round-trip form), NaN as `NaN`.
-pub fn write_columns_csv(
-    out: &mut crate::io::atomic::OutputDir,
-    name: &str,
-    headers: &[String],
-    columns: &[&[f64]],
-) -> Result<std::path::PathBuf, crate::io::OutputError> {
-    let rows = columns.iter().map(|c| c.len()).max().unwrap_or(0);
-    out.write(name, |w| {
-        let mut line = String::new();
-        line.push_str(&headers.join(","));
-        line.push('\n');
-        w.write_all(line.as_bytes())?;
-        let mut buf = ryu::Buffer::new();
-        for k in 0..rows {
-            line.clear();
-            for (i, c) in columns.iter().enumerate() {
-                if i > 0 {
-                    line.push(',');
-                }
-                let v = c.get(k).copied().unwrap_or(f64::NAN);
-                line.push_str(crate::io::csv_out::format_f64(&mut buf, v));
-            }
-            line.push('\n');
-            w.write_all(line.as_bytes())?;
+    /// Prints the result on standard output: as JSON with `--json` (asked for, so also when
+    /// quiet), else the terminal text unless quiet.
+    pub fn print_result<T: Serialize + ?Sized>(
+        &self,
+        result: &T,
+        text: impl FnOnce() -> String,
+    ) -> Result<(), OutputError> {
+        if self.json {
+            crate::io::json::print_json(result)
+        } else if self.quiet {
+            Ok(())
+        } else {
+            crate::io::output::print_text(&text())
         }
-        Ok(())
-    })
-}
-
-/// Reads a platform file (`None`: the built-in default platform, docs/design.md §2). A file that
-/// cannot be read is a usage error naming it; a file that does not parse names the line and key.
-pub fn read_platform_file(
-    path: Option<&std::path::Path>,
-) -> anyhow::Result<gyroaid_analysis::platform::PlatformFile> {
-    use gyroaid_analysis::platform::PlatformFile;
-    let Some(path) = path else {
-        return Ok(PlatformFile::paper_default());
-    };
-    let text = std::fs::read_to_string(path).map_err(|e| {
-        crate::io::exit::UsageError(format!(
-            "cannot read the platform file {}: {e}",
-            path.display()
-        ))
-    })?;
-    Ok(PlatformFile::from_toml_str(&text, Some(path))?)
+    }
 }

@@ -7,11 +7,11 @@
 //!   written as `null` (JSON has no such numbers; serde_json's behaviour);
 //! - output is pretty-printed with two-space indents and ends in a newline.
 
-use std::io::Write;
 use std::path::{Path, PathBuf};
 
 use serde::Serialize;
 
+use super::atomic::OutputDir;
 use super::error::OutputError;
 use super::units::Unit;
 
@@ -36,16 +36,19 @@ pub fn to_pretty_string<T: Serialize + ?Sized>(value: &T) -> Result<String, Outp
 
 /// Prints pretty JSON to standard output (for `--json`).
 pub fn print_json<T: Serialize + ?Sized>(value: &T) -> Result<(), OutputError> {
-    let text = to_pretty_string(value)?;
-    let stdout = std::io::stdout();
-    let mut lock = stdout.lock();
-    lock.write_all(text.as_bytes())
-        .and_then(|_| lock.flush())
-        .map_err(|cause| OutputError::Io {
-            path: PathBuf::from("<stdout>"),
-            action: "write",
-            cause,
-        })
+    super::output::print_text(&to_pretty_string(value)?)
+}
+
+impl OutputDir {
+    /// Stages `value` as pretty JSON (see the module docs).
+    pub fn write_json<T: Serialize + ?Sized>(
+        &mut self,
+        name: &str,
+        value: &T,
+    ) -> Result<PathBuf, OutputError> {
+        let text = to_pretty_string(value)?;
+        self.write(name, |w| w.write_all(text.as_bytes()))
+    }
 }
 
 /// Writes pretty JSON to a file atomically.

@@ -1,0 +1,666 @@
+//! The terminal text of every command: the tables and summaries printed on standard output
+//! (or, when the data go there, on standard error), from the result models only.
+
+use std::path::Path;
+
+use gyroaid_analysis::array_eval::{ArrayEvaluation, AxisEval};
+use gyroaid_analysis::calibrate::Calibration;
+use gyroaid_analysis::column_noise::{ColumnNoise, TermOut, Terms};
+use gyroaid_analysis::filter_response::Responses;
+use gyroaid_analysis::reproduce::Reproduction;
+use gyroaid_analysis::stabilize::StabilizeReport;
+use gyroaid_core::units::{DEG_PER_RAD, STANDARD_GRAVITY_M_S2};
+
+use super::results::{DelayResult, FilterResult, NoiseResult, TuneResult};
+use crate::report::format_sig;
+
+/// A number with `digits` decimals, `—` when absent.
+fn opt(v: Option<f64>, digits: usize) -> String {
+    v.map(|v| format!("{v:.digits$}"))
+        .unwrap_or_else(|| "—".into())
+}
+
+/// `gyroaid filter`: what was read, the filter, and per axis its gain, the missing and
+/// gated samples and the noise levels; the notes; what was written.
+pub fn filter(r: &FilterResult) -> String {
+    let mut s = format!(
+        "Filtered {} ({} samples, {:.2} s at {} Hz) with {}{}\n",
+        r.input,
+        r.samples,
+        r.duration_s,
+        r.sample_rate_hz,
+        r.kind,
+        r.noise_source
+            .as_ref()
+            .map(|n| format!("; R, Q from {n}"))
+            .unwrap_or_default()
+    );
+    if let Some(a) = &r.acceleration_source {
+        s.push_str(&format!("angular acceleration: {a}\n"));
+    }
+    s.push_str(&format!(
+        "  {:<5} {:<22} {:>9} {:>8} {:>8} {:>8} {:>8} {:>12} {:>12} {:>7}\n",
+        "axis",
+        "output",
+        "K",
+        "fc [Hz]",
+        "miss.g",
+        "miss.a",
+        "gated",
+        "in °/s/√Hz",
+        "out °/s/√Hz",
+        "ratio"
+    ));
+    for a in &r.axes {
+        s.push_str(&format!(
+            "  {:<5} {:<22} {:>9} {:>8} {:>8} {:>8} {:>8} {:>12} {:>12} {:>7}\n",
+            a.axis.to_string(),
+            a.output_column,
+            opt(a.steady_gain, 5),
+            opt(a.crossover_hz, 2),
+            a.missing_gyro,
+            a.missing_accel,
+            a.rejected,
+            opt(a.input_level_deg_s_rt_hz, 6),
+            opt(a.output_level_deg_s_rt_hz, 6),
+            opt(a.level_ratio, 3),
+        ));
+    }
+    for a in &r.axes {
+        if let Some(b) = a.final_bias_deg_s2 {
+            s.push_str(&format!(
+                "  axis {}: estimated angular-acceleration bias {b:.4} °/s²\n",
+                a.axis
+            ));
+        }
+    }
+    for n in &r.notes {
+        s.push_str(&format!("note: {n}\n"));
+    }
+    s.push_str(&format!("wrote {}", r.out));
+    if let Some(rep) = &r.report {
+        s.push_str(&format!(" and {rep}"));
+    }
+    s.push('\n');
+    s
+}
+
+/// `gyroaid tune`: `R` and `Q` per axis beside the specs, the whiteness check, the notes and
+/// the `[filter]` table to paste.
+pub fn tune(r: &TuneResult) -> String {
+    let mut s = format!(
+        "R and Q from {} ({} samples, {:.1} s at {} Hz; Q from the {}), platform `{}`\n\n",
+        r.input, r.samples, r.duration_s, r.sample_rate_hz, r.q_source, r.platform
+    );
+    let opt = |v: Option<f64>, f: &dyn Fn(f64) -> String| v.map(f).unwrap_or_else(|| "—".into());
+    s.push_str(&format!(
+        "  {:<5} {:>12} {:>12} {:>7} {:>12} {:>12} {:>7} {:>9} {:>9} {:>10} {:>12}\n",
+        "axis",
+        "R [(°/s)²]",
+        "spec R",
+        "ratio",
+        "Q [(°/s²)²]",
+        "spec Q",
+        "ratio",
+        "K",
+        "spec K",
+        "fc [Hz]",
+        "level °/s/√Hz"
+    ));
+    for a in &r.axes {
+        s.push_str(&format!(
+            "  {:<5} {:>12.5e} {:>12} {:>7} {:>12.5e} {:>12} {:>7} {:>9.5} {:>9} {:>10.2} {:>12.5}\n",
+            a.axis.to_string(),
+            a.r_deg2_s2,
+            opt(a.spec_r_deg2_s2, &|v| format!("{v:.5e}")),
+            opt(a.r_ratio_to_spec, &|v| format!("{v:.3}")),
+            a.q_deg2_s4,
+            opt(a.spec_q_deg2_s4, &|v| format!("{v:.5e}")),
+            opt(a.q_ratio_to_spec, &|v| format!("{v:.3}")),
+            a.steady_gain,
+            opt(a.spec_steady_gain, &|v| format!("{v:.5}")),
+            a.crossover_hz,
+            a.predicted_level_deg_s_rt_hz,
+        ));
+    }
+    s.push_str("\n  R from the Welch density N²·fs/2 (a check of whiteness):\n");
+    for a in &r.axes {
+        s.push_str(&format!(
+            "  {:<5} N = {:.5} °/s/√Hz, R = {:.5e} (°/s)² ({:+.1} % vs the variance)\n",
+            a.axis.to_string(),
+            a.gyro_density_deg_s_rt_hz,
+            a.r_welch_deg2_s2,
+            100.0 * (a.r_welch_deg2_s2 / a.r_deg2_s2 - 1.0)
+        ));
+    }
+    for n in &r.notes {
+        s.push_str(&format!("\n  note: {n}"));
+    }
+    s.push_str("\n\nPaste into the platform file:\n\n");
+    s.push_str(&r.filter_toml);
+    s
+}
+
+/// A number with 4 significant digits for the terminal (`—` when absent).
+fn sig4(v: f64) -> String {
+    format_sig(v, 4)
+}
+
+fn term_cell(t: &Option<TermOut>) -> String {
+    match t {
+        Some(t) => format!("{} ± {}", sig4(t.value), format_sig(t.uncertainty, 2)),
+        None => "—".to_string(),
+    }
+}
+
+fn tau_cell(t: &Option<TermOut>) -> String {
+    match t {
+        Some(t) if t.tau_min_s == t.tau_max_s => format!("τ = {} s", sig4(t.tau_min_s)),
+        Some(t) => format!("τ {}–{} s", sig4(t.tau_min_s), sig4(t.tau_max_s)),
+        None => String::new(),
+    }
+}
+
+/// `gyroaid noise`: one row per quantity, one column per analysed column.
+pub fn noise(r: &NoiseResult) -> String {
+    let rows = noise_rows(r);
+    let width = |s: &str| s.chars().count();
+    let lw = rows.iter().map(|r| width(&r.0)).max().unwrap_or(0);
+    let uw = rows.iter().map(|r| width(&r.1)).max().unwrap_or(0);
+    let cw: Vec<usize> = (0..r.columns.len())
+        .map(|i| {
+            rows.iter()
+                .filter_map(|row| row.2.get(i).map(|s| width(s)))
+                .chain([width(&r.columns[i].column)])
+                .max()
+                .unwrap_or(0)
+        })
+        .collect();
+    let pad = |s: &str, w: usize| format!("{s}{}", " ".repeat(w.saturating_sub(width(s))));
+    let mut s = format!(
+        "Noise of {}: {} samples at {} Hz ({} s); Welch {} × {} samples ({} Hz bins); {} over {} τ\n\n",
+        r.source,
+        r.samples,
+        sig4(r.sample_rate_hz),
+        sig4(r.duration_s),
+        r.settings.segments,
+        r.settings.nperseg,
+        sig4(r.settings.resolution_hz),
+        r.settings.kind.name().to_ascii_uppercase(),
+        r.settings.taus
+    );
+    let mut head = format!("{}  {}", pad("", lw), pad("", uw));
+    for (i, c) in r.columns.iter().enumerate() {
+        head.push_str(&format!("  {}", pad(&c.column, cw[i])));
+    }
+    s.push_str(head.trim_end());
+    s.push('\n');
+    for (label, unit, cells) in &rows {
+        let mut line = format!("{}  {}", pad(label, lw), pad(unit, uw));
+        for (i, cell) in cells.iter().enumerate() {
+            line.push_str(&format!("  {}", pad(cell, cw[i])));
+        }
+        s.push_str(line.trim_end());
+        s.push('\n');
+    }
+    s.push_str(
+        "\nN is IEEE-952's coefficient (AVAR = N²/τ, ADEV(1 s) = N); the one-sided white density is √2·N. \
+         Terms come from the overlapping Allan deviation; uncertainties are 1 σ.\n\n",
+    );
+    s
+}
+/// The rows of the noise table: (label, unit, one cell per column).
+fn noise_rows(r: &NoiseResult) -> Vec<(String, String, Vec<String>)> {
+    let mut rows: Vec<(String, String, Vec<String>)> = Vec::new();
+    let mut row = |label: &str, unit: &str, f: &dyn Fn(&ColumnNoise) -> String| {
+        rows.push((
+            label.to_string(),
+            unit.to_string(),
+            r.columns.iter().map(f).collect(),
+        ));
+    };
+    row("mean (bias)", "°/s", &|c| sig4(c.mean_deg_s));
+    row("RMS about the mean", "°/s", &|c| sig4(c.rms_deg_s));
+    row("paper level RMS/√(fs/2)", "°/s/√Hz", &|c| {
+        sig4(c.paper_level_deg_s_rt_hz)
+    });
+    let band = format!(
+        "density {}–{} Hz",
+        sig4(r.settings.band_hz[0]),
+        sig4(r.settings.band_hz[1])
+    );
+    row(&band, "°/s/√Hz", &|c| sig4(c.band_density_deg_s_rt_hz));
+    type Get = fn(&Terms) -> &Option<TermOut>;
+    let terms: [(&str, &str, Get); 6] = [
+        ("angle random walk N", "°/√h", |t| {
+            &t.angle_random_walk_deg_rt_h
+        }),
+        ("  as density √2·N", "°/s/√Hz", |t| {
+            &t.white_density_deg_s_rt_hz
+        }),
+        ("bias instability B", "°/h", |t| &t.bias_instability_deg_h),
+        ("rate random walk K", "°/h/√h", |t| {
+            &t.rate_random_walk_deg_h_rt_h
+        }),
+        ("quantization Q", "µrad", |t| &t.quantization_urad),
+        ("rate ramp R", "°/h²", |t| &t.rate_ramp_deg_h2),
+    ];
+    for (title, pick) in [
+        ("IEEE-952 slope-line readings", 0usize),
+        ("IEEE-952 weighted fit", 1usize),
+    ] {
+        rows.push((title.to_string(), String::new(), vec![]));
+        for (label, unit, get) in terms {
+            let term = |c: &ColumnNoise| -> Option<TermOut> {
+                let t = if pick == 0 {
+                    &c.slope_readings
+                } else {
+                    &c.fit.terms
+                };
+                *get(t)
+            };
+            if r.columns.iter().all(|c| term(c).is_none()) {
+                continue;
+            }
+            rows.push((
+                format!("  {label}"),
+                unit.to_string(),
+                r.columns.iter().map(|c| term_cell(&term(c))).collect(),
+            ));
+            if !label.starts_with(' ') {
+                rows.push((
+                    String::new(),
+                    String::new(),
+                    r.columns.iter().map(|c| tau_cell(&term(c))).collect(),
+                ));
+            }
+        }
+        if pick == 1 {
+            rows.push((
+                "  reduced χ²".into(),
+                String::new(),
+                r.columns
+                    .iter()
+                    .map(|c| format_sig(c.fit.reduced_chi2, 3))
+                    .collect(),
+            ));
+        }
+    }
+    rows.push((
+        "Kalman R = (√2·N)²·fs/2".into(),
+        "(°/s)²".into(),
+        r.columns
+            .iter()
+            .map(|c| {
+                c.filter_r
+                    .as_ref()
+                    .map(|f| format!("{} ({})", sig4(f.r_deg2_s2), f.from))
+                    .unwrap_or_else(|| "—".into())
+            })
+            .collect(),
+    ));
+    rows.push((
+        String::new(),
+        "(rad/s)²".into(),
+        r.columns
+            .iter()
+            .map(|c| {
+                c.filter_r
+                    .as_ref()
+                    .map(|f| sig4(f.r_rad2_s2))
+                    .unwrap_or_default()
+            })
+            .collect(),
+    ));
+
+    rows
+}
+
+/// `gyroaid delay`: per signal and frequency the delay, phase and gain with their standard
+/// errors, and the cross-correlation delays.
+pub fn delay(r: &DelayResult) -> String {
+    let mut s = format!(
+        "Delay behind {} in {}: {} samples at {} Hz\n",
+        r.reference,
+        r.source,
+        r.samples,
+        format_sig(r.sample_rate_hz, 6)
+    );
+    if let Some(a) = &r.auto_frequency {
+        s.push_str(&format!(
+            "Dominant frequency of {}: {:.6} Hz (spectral peak {:.4} Hz, bins of {:.4} Hz)\n",
+            r.reference, a.freq_hz, a.spectral_peak_hz, a.resolution_hz
+        ));
+    }
+    let w = r
+        .signals
+        .iter()
+        .map(|x| x.signal.chars().count())
+        .chain([6])
+        .max()
+        .unwrap_or(6);
+    s.push_str(&format!(
+        "\n  {:<w$}  {:>10}  {:>18}  {:>10}  {:>18}\n",
+        "signal", "f [Hz]", "delay [ms]", "phase [°]", "gain"
+    ));
+    for sig in &r.signals {
+        for p in &sig.at {
+            s.push_str(&format!(
+                "  {:<w$}  {:>10}  {:>9.4} ± {:<6.4}  {:>10.3}  {:>8.5} ± {:<7.5}\n",
+                sig.signal,
+                format_sig(p.freq_hz, 6),
+                p.delay_ms,
+                p.delay_std_error_ms,
+                p.phase_deg,
+                p.gain,
+                p.gain_std_error
+            ));
+        }
+    }
+    s.push('\n');
+    for sig in &r.signals {
+        s.push_str(&format!(
+            "  {:<w$}  cross-correlation delay {:.4} ms (lags searched ± {:.1} ms)\n",
+            sig.signal, sig.cross_correlation_delay_ms, sig.max_lag_ms
+        ));
+    }
+    s.push_str(
+        "\nPositive delay: the signal comes out later than the reference. ± are standard errors over whole-cycle segments.\n",
+    );
+    s
+}
+
+/// `gyroaid response`: per filter and path, the response at each frequency.
+pub fn response(r: &Responses) -> String {
+    let mut s = format!("Frequency response at {} Hz\n", r.sample_rate_hz);
+    for f in &r.filters {
+        s.push_str(&format!("\n{} (--filter {})", f.label, f.spec));
+        if let Some(k) = f.steady_gain {
+            s.push_str(&format!(
+                "; steady-state gain K = {:.5}{}",
+                k[0],
+                f.crossover_hz
+                    .map(|c| format!(", crossover −ln(1 − K)·fs/2π = {c:.2} Hz"))
+                    .unwrap_or_default()
+            ));
+        }
+        s.push('\n');
+        if let Some(src) = &f.noise_source {
+            s.push_str(&format!("  R, Q from {src}\n"));
+        }
+        for p in &f.paths {
+            s.push_str(&format!("  {}: {}\n", p.path, p.description));
+            s.push_str(&format!(
+                "  {:>10} {:>10} {:>9} {:>10} {:>12} {:>12}\n",
+                "f [Hz]", "gain", "gain [dB]", "phase [°]", "phase [ms]", "group [ms]"
+            ));
+            for pt in &p.points {
+                s.push_str(&format!(
+                    "  {:>10} {:>10.5} {:>9.3} {:>10.3} {:>12.4} {:>12.4}\n",
+                    format_sig(pt.freq_hz, 4),
+                    pt.gain,
+                    pt.gain_db,
+                    pt.phase_deg,
+                    pt.phase_delay_ms,
+                    pt.group_delay_ms
+                ));
+            }
+        }
+    }
+    s.push_str("\nphase = phase delay −φ/(2πf); group = group delay −dφ/dω; positive numbers are delays.\n");
+    s
+}
+
+/// `gyroaid stabilize`: per filter the loop's crossover and margin and the jitter, at the same
+/// gain and at the highest crossover (first axis).
+pub fn stabilize(r: &StabilizeReport) -> String {
+    let mut s = format!(
+        "Stabilization loop at {} Hz, jitter above {} Hz (µrad RMS, simulated), first axis\n\n",
+        r.sample_rate_hz, r.jitter_highpass_hz
+    );
+    s.push_str(&format!(
+        "  {:<46} {:>9} {:>7} {:>7} {:>8} {:>8} | {:>10} {:>7} {:>8}\n",
+        "filter", "fc [Hz]", "PM [°]", "noise", "disturb", "total", "max fc", "noise", "disturb"
+    ));
+    for f in &r.filters {
+        let Some(a) = f.axes.first() else { continue };
+        let sim = a
+            .same_gain
+            .jitter_simulated
+            .as_ref()
+            .unwrap_or(&a.same_gain.jitter_predicted);
+        let (mfc, mn, md) = match &a.max_crossover {
+            Some(m) => {
+                let j = m.jitter_simulated.as_ref().unwrap_or(&m.jitter_predicted);
+                (
+                    m.analytic.crossover_hz,
+                    j.noise_jitter_rms_urad,
+                    j.disturbance_jitter_rms_urad,
+                )
+            }
+            None => (f64::NAN, f64::NAN, f64::NAN),
+        };
+        s.push_str(&format!(
+            "  {:<46} {:>9.2} {:>7.1} {:>7.1} {:>8.1} {:>8.1} | {:>10.2} {:>7.1} {:>8.1}\n",
+            f.label,
+            a.same_gain.analytic.crossover_hz,
+            a.same_gain.analytic.phase_margin_deg,
+            sim.noise_jitter_rms_urad,
+            sim.disturbance_jitter_rms_urad,
+            sim.total_jitter_rms_urad,
+            mfc,
+            mn,
+            md
+        ));
+    }
+    s
+}
+
+/// `gyroaid reproduce`: the noise levels and leads beside the paper's; `out` is the folder
+/// holding the report.
+pub fn reproduce(r: &Reproduction, out: &Path) -> String {
+    let mut s = String::new();
+    s.push_str(&format!(
+        "Reproduction of Lin et al. (2011) on platform `{}` ({} Hz)\n\n",
+        r.platform, r.sample_rate_hz
+    ));
+    s.push_str("Zero-position test: noise level RMS/sqrt(fs/2), deg/s/sqrt(Hz)\n");
+    s.push_str(&format!(
+        "  {:<24} {:>10} {:>8} {:>9}  {}\n",
+        "filter", "gyroaid", "paper", "vs raw", "reading of R, Q"
+    ));
+    for row in &r.zero_position.rows {
+        s.push_str(&format!(
+            "  {:<24} {:>10.5} {:>8} {:>8.0}%  {}\n",
+            row.filter,
+            row.level_deg_s_rt_hz,
+            row.paper_deg_s_rt_hz
+                .map(|p| format!("{p}"))
+                .unwrap_or_default(),
+            100.0 * row.ratio_to_raw,
+            row.reading
+        ));
+    }
+    s.push_str(
+        "\nOpen-loop sine tests: lead of the Kalman output over the Butterworth output, ms\n",
+    );
+    s.push_str(&format!(
+        "  {:>6}  {:>16} {:>9} {:>6}\n",
+        "f [Hz]", "gyroaid", "analytic", "paper"
+    ));
+    for o in &r.open_loop {
+        s.push_str(&format!(
+            "  {:>6}  {:>8.2} ± {:<5.2} {:>9.2} {:>6}\n",
+            o.freq_hz,
+            o.kalman_lead_ms,
+            o.kalman_lead_std_error_ms,
+            o.analytic_lead_ms,
+            o.paper_lead_ms.map(|p| format!("{p}")).unwrap_or_default()
+        ));
+    }
+    s.push_str(&format!(
+        "\nSteady-state gain K: {:.4} (physical), {:.4} (paper-literal)\n",
+        r.kalman_gain_physical, r.kalman_gain_paper_literal
+    ));
+    s.push_str(&format!("Report: {}\n", out.join("report.html").display()));
+    s
+}
+
+/// `gyroaid calibrate`: per triad the biases and scale errors, the gyro biases, and what was
+/// written (`log` read, `out` and `report` written).
+pub fn calibrate(cal: &Calibration, log: &str, out: &Path, report: Option<&Path>) -> String {
+    let mut s = String::new();
+    let fs = cal.sample_rate_hz;
+    s.push_str(&format!(
+        "Calibration from {}: {} still segments ({:.0} s still in all)\n\n",
+        log,
+        cal.segments.len(),
+        cal.segments.iter().map(|g| g.len()).sum::<usize>() as f64 / fs
+    ));
+    s.push_str(&format!(
+        "  {:<12} {:>26} {:>28} {:>22}\n",
+        "triad", "bias x, y, z [mg]", "scale error x, y, z [ppm]", "| |r|-g | before→after [m/s^2]"
+    ));
+    for t in &cal.triads {
+        let mg = t.bias_m_s2.map(|b| b / (1e-3 * STANDARD_GRAVITY_M_S2));
+        let ppm = t.scale_factor_error.map(|e| e * 1e6);
+        s.push_str(&format!(
+            "  {:<12} {:>8.1} {:>8.1} {:>8.1} {:>9.0} {:>9.0} {:>9.0}   {:>8.4} → {:.4}\n",
+            t.triad.name,
+            mg[0],
+            mg[1],
+            mg[2],
+            ppm[0],
+            ppm[1],
+            ppm[2],
+            t.residual_rms_before_m_s2,
+            t.residual_rms_after_m_s2
+        ));
+    }
+    s.push_str("\n  gyro bias [deg/s] (noise std [deg/s]):\n  ");
+    for (i, g) in cal.gyros.iter().enumerate() {
+        s.push_str(&format!(
+            "{}={:+.3} ({:.3}){}",
+            g.name,
+            g.bias_rad_s * DEG_PER_RAD,
+            g.noise_std_rad_s * DEG_PER_RAD,
+            if i % 6 == 5 { "\n  " } else { "  " }
+        ));
+    }
+    if !cal.uncalibrated_accelerometers.is_empty() {
+        s.push_str(&format!(
+            "\nNot in any triad (not calibrated): {}\n",
+            cal.uncalibrated_accelerometers.join(", ")
+        ));
+    }
+    s.push_str(&format!("\nCalibrated platform file: {}\n", out.display()));
+    if let Some(r) = report {
+        s.push_str(&format!("Report: {}\n", r.display()));
+    }
+    s
+}
+
+/// `gyroaid array-eval`: per unit and axis the errors against the leave-one-out reference,
+/// and the physics of the first axis's tuning.
+pub fn array_eval(e: &ArrayEvaluation, log: &str) -> String {
+    let mut s = String::new();
+    s.push_str(&format!(
+        "Leave-one-out evaluation of {} ({} samples at {} Hz): {} still segments ({} tuning / {} held-out samples), \
+         {} moving samples, {} rows excluded (log flag or near full scale, ±{} samples)\n",
+        log,
+        e.samples,
+        e.sample_rate_hz,
+        e.still_segments.len(),
+        e.tuning_samples,
+        e.held_out_samples,
+        e.moving_samples,
+        e.excluded,
+        e.config.guard_samples
+    ));
+    s.push_str("Error RMS against the mean of the other gyros, deg/s (held-out still | moving)\n");
+    s.push_str(&format!(
+        "  {:<5} {:<4} {:>7} {:>8} {:>19} {:>19} {:>19} {:>19}  {}\n",
+        "unit", "axis", "K", "fc[Hz]", "raw", "Kalman", "bias-aware", "automatic", "choice"
+    ));
+    for u in &e.units {
+        for a in &u.axes {
+            let cell = |i: usize| {
+                let f = &a.filters[i];
+                format!(
+                    "{:>8.4} | {:>8.3}",
+                    deg(f.still_held_out.error_rms_rad_s),
+                    deg(f.moving.error_rms_rad_s)
+                )
+            };
+            s.push_str(&format!(
+                "  {:<5} {:<4} {:>7.4} {:>8.1} {:>19} {:>19} {:>19} {:>19}  {}{}\n",
+                u.unit,
+                a.axis.name(),
+                a.tuning.steady_gain,
+                a.tuning.crossover_hz,
+                cell(0),
+                cell(1),
+                cell(2),
+                cell(3),
+                a.chosen,
+                if a.fallback { " (fallback)" } else { "" }
+            ));
+        }
+    }
+    if let Some(a) = e.units.first().and_then(|u| u.axes.first()) {
+        s.push('\n');
+        s.push_str(&physics_sentence(e, a));
+        s.push('\n');
+    }
+    s
+}
+
+/// The physics of one axis's tuning in one paragraph, with its numbers.
+pub fn physics_sentence(e: &ArrayEvaluation, a: &AxisEval) -> String {
+    let t = &a.tuning;
+    let fs = e.sample_rate_hz;
+    format!(
+        "Physics (unit's {} gyro {}): accelerometer noise σ_a = {} m/s² (median), array Q = Σ M²σ² = {} (rad/s²)² \
+         (one pair with the same noise: L = {} mm, Q = 2σ_a²/L²); measured Q = {} (rad/s²)², R = {} (rad/s)². \
+         One step of integrated acceleration noise, T·√Q = {} °/s, against the gyro's √R = {} °/s: q = T²Q = {} {} R = {}, \
+         so K = {} and the crossover −ln(1−K)·fs/2π = {} Hz lies {} the Nyquist frequency {} Hz; the predicted error \
+         ratio √((1−K)P⁻/R) = {}. The still-data acceleration bias {} rad/s² would offset the Kalman output by \
+         T·b/K = {} °/s. A gain of K = 0.1 at {} Hz with these accelerometers needs a pair baseline of about {} m.",
+        a.axis.name(),
+        a.gyro,
+        format_sig(e.accel_noise_median_m_s2, 3),
+        format_sig(t.q_formula_rad2_s4, 3),
+        format_sig(t.equivalent_pair_baseline_m * 1e3, 3),
+        format_sig(t.q_rad2_s4, 3),
+        format_sig(t.r_rad2_s2, 3),
+        format_sig(deg(t.alpha_step_rad_s), 3),
+        format_sig(deg(t.r_rad2_s2.sqrt()), 3),
+        format_sig(t.q_per_step_rad2_s2, 3),
+        if t.q_per_step_rad2_s2 > 10.0 * t.r_rad2_s2 {
+            "≫"
+        } else if t.q_per_step_rad2_s2 > t.r_rad2_s2 {
+            ">"
+        } else {
+            "<"
+        },
+        format_sig(t.r_rad2_s2, 3),
+        format_sig(t.steady_gain, 4),
+        format_sig(t.crossover_hz, 3),
+        if t.crossover_hz > 0.5 * fs {
+            "above"
+        } else {
+            "below"
+        },
+        0.5 * fs,
+        format_sig(t.predicted_noise_ratio, 3),
+        format_sig(t.alpha_bias_rad_s2, 3),
+        format_sig(deg(t.predicted_bias_offset_rad_s), 3),
+        fs,
+        format_sig(t.baseline_for_gain_0_1_m, 3),
+    )
+}
+
+/// rad → deg.
+fn deg(v: f64) -> f64 {
+    v * DEG_PER_RAD
+}
