@@ -347,18 +347,13 @@ fn runs(mask: &[bool]) -> Vec<Segment> {
     out
 }
 
+/// Median of the finite values (NaN when there are none).
 fn median(mut v: Vec<f64>) -> f64 {
     v.retain(|x| x.is_finite());
     if v.is_empty() {
         return f64::NAN;
     }
-    v.sort_by(f64::total_cmp);
-    let n = v.len();
-    if n % 2 == 1 {
-        v[n / 2]
-    } else {
-        0.5 * (v[n / 2 - 1] + v[n / 2])
-    }
+    crate::psd::median(&mut v)
 }
 
 /// Evaluates the units `units` (0-based; empty: all) of a platform on a record (see the module

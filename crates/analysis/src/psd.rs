@@ -522,7 +522,7 @@ fn estimate(
 }
 
 /// Median as numpy: mean of the two middle values for an even count.
-fn median(v: &mut [f64]) -> f64 {
+pub(crate) fn median(v: &mut [f64]) -> f64 {
     let n = v.len();
     v.sort_unstable_by(|a, b| a.total_cmp(b));
     if n % 2 == 1 {

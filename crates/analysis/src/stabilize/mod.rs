@@ -406,8 +406,8 @@ pub fn measure_open_loop(
     )?;
     let mut out = Vec::new();
     for ((ax, analysis), &scale) in trace.axes.iter().zip(analyses).zip(gain_scale) {
-        let e = detrend(&ax.error_rad_s[settle..settle + MEASURE_WINDOW]);
-        let y = detrend(&ax.feedback_rad_s[settle..settle + MEASURE_WINDOW]);
+        let e = crate::levels::detrended(&ax.error_rad_s[settle..settle + MEASURE_WINDOW]);
+        let y = crate::levels::detrended(&ax.feedback_rad_s[settle..settle + MEASURE_WINDOW]);
         let mut points = Vec::new();
         for &m in &bins {
             let ratio = dft_bin(&y, m) / dft_bin(&e, m);
@@ -498,24 +498,6 @@ fn interpolate_margins(
         phase_crossover_hz,
         gain_margin_db,
     }
-}
-
-/// Removes the least-squares line.
-fn detrend(x: &[f64]) -> Vec<f64> {
-    let n = x.len() as f64;
-    let mean_t = 0.5 * (n - 1.0);
-    let mean_x = x.iter().sum::<f64>() / n;
-    let (mut sxy, mut sxx) = (0.0, 0.0);
-    for (i, &v) in x.iter().enumerate() {
-        let dt = i as f64 - mean_t;
-        sxy += dt * (v - mean_x);
-        sxx += dt * dt;
-    }
-    let slope = sxy / sxx;
-    x.iter()
-        .enumerate()
-        .map(|(i, &v)| v - mean_x - slope * (i as f64 - mean_t))
-        .collect()
 }
 
 /// `Σ x_k e^{−j2πmk/N}`.
