@@ -12,6 +12,7 @@ pub mod delay;
 pub mod faults;
 pub mod ieee952;
 pub mod levels;
+pub mod optimal;
 pub mod platform;
 pub mod progress;
 pub mod psd;

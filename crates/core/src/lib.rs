@@ -12,6 +12,7 @@
 //! | --- | --- |
 //! | [`accel`] | angular acceleration from accelerometer pairs, the paper's triangle, any array |
 //! | [`kalman`] | the paper's rate Kalman filter (eqs. 6–10) and its steady state |
+//! | [`model_kalman`] | the sensor-aware model filter (rate, acceleration and sensor states), its Riccati solve |
 //! | [`bias`] | the bias-aware two-state filter `[ω, b_α]` |
 //! | [`guard`] | sensor-fault detection and fallback to the gyro around the rate filter |
 //! | [`biquad`], [`butterworth`], [`pt1`] | second-order sections, Butterworth design, PT1 |
@@ -28,6 +29,7 @@ pub mod butterworth;
 pub mod error;
 pub mod guard;
 pub mod kalman;
+pub mod model_kalman;
 pub mod pt1;
 pub mod real;
 pub mod response;

@@ -60,7 +60,7 @@ impl Response {
     }
 
     /// Natural frequency `ω_n`, rad/s, of the second-order model with the given −3 dB point.
-    fn natural_rad_s(bandwidth_hz: f64, damping: f64) -> f64 {
+    pub(crate) fn natural_rad_s(bandwidth_hz: f64, damping: f64) -> f64 {
         let a = 1.0 - 2.0 * damping * damping;
         2.0 * PI * bandwidth_hz / (a + (a * a + 1.0).sqrt()).sqrt()
     }

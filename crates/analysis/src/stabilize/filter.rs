@@ -111,12 +111,14 @@ impl FilterCase {
 }
 
 /// A built filter for one axis.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq)]
 pub(crate) enum Feedback {
     Raw,
     Sos(Sos<f64>),
     Kalman(SteadyStateRate<f64>),
     BiasAware(SteadyStateBiasAware<f64>),
+    /// A state-space estimator (the model filters of `crate::optimal`).
+    Lti(std::sync::Arc<crate::optimal::lti::Lti>),
 }
 
 /// The state of a [`Feedback`] filter.
@@ -126,6 +128,7 @@ pub(crate) enum FeedbackState {
     Sos(SosState<f64>),
     Kalman(SteadyRateState<f64>),
     BiasAware(SteadyBiasState<f64>),
+    Lti([f64; crate::optimal::lti::MAX_LOOP_STATES]),
 }
 
 impl Feedback {
@@ -184,6 +187,7 @@ impl Feedback {
             Feedback::Sos(_) => FeedbackState::Sos(SosState::new()),
             Feedback::Kalman(_) => FeedbackState::Kalman(SteadyRateState::default()),
             Feedback::BiasAware(_) => FeedbackState::BiasAware(SteadyBiasState::default()),
+            Feedback::Lti(_) => FeedbackState::Lti([0.0; crate::optimal::lti::MAX_LOOP_STATES]),
         }
     }
 
@@ -199,6 +203,7 @@ impl Feedback {
             (Feedback::BiasAware(f), FeedbackState::BiasAware(st)) => {
                 f.step(st, gyro_rad_s, accel_rad_s2)
             }
+            (Feedback::Lti(f), FeedbackState::Lti(st)) => f.step(st, gyro_rad_s, accel_rad_s2),
             // A state from another filter: pass the gyro through (never built that way).
             _ => gyro_rad_s,
         }
@@ -211,6 +216,7 @@ impl Feedback {
             Feedback::Sos(f) => f.response(freq_hz).h,
             Feedback::Kalman(f) => f.gyro_path_response(freq_hz).h,
             Feedback::BiasAware(f) => f.gyro_path_response(freq_hz).h,
+            Feedback::Lti(f) => f.paths(freq_hz).0,
         }
     }
 
@@ -220,6 +226,7 @@ impl Feedback {
             Feedback::Raw | Feedback::Sos(_) => C64::new(0.0, 0.0),
             Feedback::Kalman(f) => f.accel_path_response(freq_hz).h,
             Feedback::BiasAware(f) => f.accel_path_response(freq_hz).h,
+            Feedback::Lti(f) => f.paths(freq_hz).1,
         }
     }
 
@@ -234,6 +241,10 @@ impl Feedback {
 
     /// Whether the filter reads the accelerometers.
     pub(crate) fn uses_accel(&self) -> bool {
-        matches!(self, Feedback::Kalman(_) | Feedback::BiasAware(_))
+        match self {
+            Feedback::Kalman(_) | Feedback::BiasAware(_) => true,
+            Feedback::Lti(f) => f.inputs() > 1,
+            Feedback::Raw | Feedback::Sos(_) => false,
+        }
     }
 }

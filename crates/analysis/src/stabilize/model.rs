@@ -105,16 +105,16 @@ pub(crate) struct AxisModel {
     controller: RateController,
     scaling: GainScaling,
     nominal: Sos<f64>,
-    position_gain_per_s: Option<f64>,
-    highpass: Sos<f64>,
+    pub(crate) position_gain_per_s: Option<f64>,
+    pub(crate) highpass: Sos<f64>,
 }
 
 /// The sampled plant seen from the command at one frequency.
 #[derive(Clone, Copy, Debug)]
-struct PlantPoint {
-    gyro: C64,
-    accel: C64,
-    angle: C64,
+pub(crate) struct PlantPoint {
+    pub(crate) gyro: C64,
+    pub(crate) accel: C64,
+    pub(crate) angle: C64,
 }
 
 impl AxisModel {
@@ -191,7 +191,7 @@ impl AxisModel {
             .sum()
     }
 
-    fn plant(&self, f: f64) -> PlantPoint {
+    pub(crate) fn plant(&self, f: f64) -> PlantPoint {
         let t = 1.0 / self.fs;
         let mut sum = PlantPoint {
             gyro: C64::new(0.0, 0.0),
@@ -265,7 +265,7 @@ impl AxisModel {
     }
 
     /// One-sided PSD of the gyro's noise samples at `f`, (rad/s)²/Hz.
-    fn gyro_noise_psd(&self, f: f64) -> f64 {
+    pub(crate) fn gyro_noise_psd(&self, f: f64) -> f64 {
         let n2 = self.gyro_noise_density * self.gyro_noise_density;
         if self.gyro_noise_filtered && self.gyro_response != Response::Ideal {
             n2 * folded_power(&self.gyro_response, f, self.fs)
@@ -275,7 +275,7 @@ impl AxisModel {
     }
 
     /// One-sided PSD of the angular-acceleration channel's noise at `f`, (rad/s²)²/Hz.
-    fn accel_noise_psd(&self, f: f64) -> f64 {
+    pub(crate) fn accel_noise_psd(&self, f: f64) -> f64 {
         self.accels
             .iter()
             .map(|a| {
@@ -329,7 +329,7 @@ impl AxisModel {
             .sum()
     }
 
-    fn highpass_hz(&self) -> f64 {
+    pub(crate) fn highpass_hz(&self) -> f64 {
         // The −3 dB point of the 2nd-order high-pass is where |H| = 1/√2; the design cutoff.
         let mut lo = 1e-6 * self.fs;
         let mut hi = 0.49 * self.fs;
@@ -351,7 +351,7 @@ impl AxisModel {
 }
 
 /// `z⁻¹ = e^{−j2πf/fs}`.
-fn delay(f: f64, fs: f64) -> C64 {
+pub(crate) fn delay(f: f64, fs: f64) -> C64 {
     C64::from_polar(1.0, -TAU * f / fs)
 }
 
