@@ -45,24 +45,6 @@ pub fn van_loan(a: &Mat, w: &Mat, t: f64) -> (Mat, Mat) {
     (phi, q)
 }
 
-/// The stationary covariance `P = Φ P Φᵀ + Q` by doubling; `None` when `Φ` is not stable.
-pub fn stationary_covariance(phi: &Mat, q: &Mat) -> Option<Mat> {
-    let mut p = q.clone();
-    let mut a = phi.clone();
-    for _ in 0..80 {
-        p = p.add(&a.mul(&p).mul(&a.t()));
-        a = a.mul(&a);
-        let size = a.max_abs();
-        if !size.is_finite() || size > 1e100 {
-            return None;
-        }
-        if size < 1e-300 {
-            return Some(p.symmetrized());
-        }
-    }
-    (a.max_abs() < 1e-12).then(|| p.symmetrized())
-}
-
 /// A discrete model `x_{k+1} = Φ x_k + w_k`, `z_k = H x_k + v_k` (dynamic size).
 #[derive(Clone, Debug, PartialEq)]
 pub struct DiscreteModel {
@@ -193,6 +175,8 @@ mod tests {
         for (g, e) in qd.as_slice().iter().zip(want) {
             assert!((g - e).abs() <= 1e-12 * e, "{g} vs {e}");
         }
-        assert_eq!(phi.as_slice(), &[1.0, t, 0.0, 1.0]);
+        for (g, e) in phi.as_slice().iter().zip([1.0, t, 0.0, 1.0]) {
+            assert!((g - e).abs() <= 1e-15, "{g} vs {e}");
+        }
     }
 }

@@ -235,7 +235,7 @@ impl ModelFilter {
 
     /// The estimator for the metrics.
     pub fn estimator(&self) -> Estimator {
-        Estimator::lti(self.label(), self.lti.clone(), 0)
+        Estimator::lti(self.label(), self.lti.clone())
     }
 
     /// The state-space form.

@@ -208,6 +208,41 @@ impl Mat {
         Some(x)
     }
 
+    /// `self⁻¹ b` for a symmetric positive definite `self` (Cholesky); `None` otherwise.
+    pub fn cholesky_solve(&self, b: &[f64]) -> Option<Vec<f64>> {
+        let n = self.rows;
+        assert_eq!(n, self.cols, "Cholesky needs a square matrix");
+        assert_eq!(n, b.len(), "Cholesky shapes");
+        let mut l = self.data.clone();
+        for j in 0..n {
+            let mut d = l[j * n + j];
+            for k in 0..j {
+                d -= l[j * n + k] * l[j * n + k];
+            }
+            if !(d > 0.0 && d.is_finite()) {
+                return None;
+            }
+            let s = d.sqrt();
+            l[j * n + j] = s;
+            for i in j + 1..n {
+                let mut v = l[i * n + j];
+                let (ri, rj) = (&l[i * n..i * n + j], &l[j * n..j * n + j]);
+                v -= ri.iter().zip(rj).map(|(a, b)| a * b).sum::<f64>();
+                l[i * n + j] = v / s;
+            }
+        }
+        let mut y = b.to_vec();
+        for i in 0..n {
+            let v = y[i] - (0..i).map(|k| l[i * n + k] * y[k]).sum::<f64>();
+            y[i] = v / l[i * n + i];
+        }
+        for i in (0..n).rev() {
+            let v = y[i] - (i + 1..n).map(|k| l[k * n + i] * y[k]).sum::<f64>();
+            y[i] = v / l[i * n + i];
+        }
+        Some(y)
+    }
+
     /// The largest absolute entry.
     pub fn max_abs(&self) -> f64 {
         self.data.iter().fold(0.0, |m, v| m.max(v.abs()))

@@ -39,6 +39,7 @@ use serde::Serialize;
 use super::OptimalError;
 use super::lti::Lti;
 use super::model::{AxisSensors, NoiseModel, RateSpectrum};
+use super::smoother::FixedLagSmoother;
 use crate::platform::Platform;
 use crate::rate_filter::spec_noise;
 use crate::stabilize::StabilizeConfig;
@@ -77,9 +78,16 @@ pub fn integrate_log(lo: f64, hi: f64, intervals: usize, g: impl Fn(f64) -> f64)
 pub struct Estimator {
     /// A label for tables.
     pub label: String,
-    pub(crate) feedback: Feedback,
+    kind: Kind,
     lag_samples: usize,
     sample_rate_hz: f64,
+}
+
+/// A causal filter (that can close the loop) or a smoother.
+#[derive(Clone, Debug, PartialEq)]
+enum Kind {
+    Filter(Feedback),
+    Smoother(Arc<FixedLagSmoother>),
 }
 
 impl Estimator {
@@ -87,7 +95,7 @@ impl Estimator {
     pub fn raw(sample_rate_hz: f64) -> Self {
         Self {
             label: "raw gyro".into(),
-            feedback: Feedback::Raw,
+            kind: Kind::Filter(Feedback::Raw),
             lag_samples: 0,
             sample_rate_hz,
         }
@@ -107,7 +115,7 @@ impl Estimator {
         })?;
         Ok(Self {
             label: format!("Butterworth {cutoff_hz} Hz, order {order}"),
-            feedback: Feedback::Sos(sos),
+            kind: Kind::Filter(Feedback::Sos(sos)),
             lag_samples: 0,
             sample_rate_hz,
         })
@@ -131,28 +139,50 @@ impl Estimator {
         })?;
         Ok(Self {
             label: format!("paper's filter, K = {:.4}", f.gain()),
-            feedback: Feedback::Kalman(f),
+            kind: Kind::Filter(Feedback::Kalman(f)),
             lag_samples: 0,
             sample_rate_hz: platform.sample_rate_hz,
         })
     }
 
-    /// A state-space estimator whose output is the rate `lag_samples` samples before the
-    /// latest input (0 for a filter, the lag of a fixed-lag smoother).
-    pub fn lti(label: impl Into<String>, lti: Arc<Lti>, lag_samples: usize) -> Self {
+    /// A state-space filter.
+    pub fn lti(label: impl Into<String>, lti: Arc<Lti>) -> Self {
         Self {
             label: label.into(),
             sample_rate_hz: lti.sample_rate_hz(),
-            feedback: Feedback::Lti(lti),
-            lag_samples,
+            kind: Kind::Filter(Feedback::Lti(lti)),
+            lag_samples: 0,
+        }
+    }
+
+    /// A fixed-lag smoother (its output is the rate `lag_samples` back).
+    pub fn smoother(
+        label: impl Into<String>,
+        smoother: Arc<FixedLagSmoother>,
+        sample_rate_hz: f64,
+    ) -> Self {
+        Self {
+            label: label.into(),
+            lag_samples: smoother.lag_samples(),
+            kind: Kind::Smoother(smoother),
+            sample_rate_hz,
+        }
+    }
+
+    /// The loop feedback of a causal estimator.
+    pub(crate) fn feedback(&self) -> Option<&Feedback> {
+        match &self.kind {
+            Kind::Filter(f) => Some(f),
+            Kind::Smoother(_) => None,
         }
     }
 
     /// `(F_g, F_a)` at `freq_hz`.
     pub fn paths(&self, freq_hz: f64) -> (C64, C64) {
-        match &self.feedback {
-            Feedback::Lti(l) => l.paths(freq_hz),
-            fb => (fb.gyro_path(freq_hz), fb.accel_path(freq_hz)),
+        match &self.kind {
+            Kind::Filter(Feedback::Lti(l)) => l.paths(freq_hz),
+            Kind::Filter(fb) => (fb.gyro_path(freq_hz), fb.accel_path(freq_hz)),
+            Kind::Smoother(s) => s.paths(freq_hz),
         }
     }
 
@@ -385,10 +415,10 @@ impl Scenario {
         let Some(cfg) = &self.stabilize else {
             return Ok(None);
         };
-        if est.lag_samples > 0 {
+        let Some(feedback) = est.feedback() else {
             return Ok(None);
-        }
-        let model = AxisModel::new(cfg, &cfg.platform, est.feedback.clone(), self.sensors.axis)
+        };
+        let model = AxisModel::new(cfg, &cfg.platform, feedback.clone(), self.sensors.axis)
             .map_err(OptimalError::Stabilize)?;
         Ok(Some(model))
     }
@@ -396,7 +426,7 @@ impl Scenario {
     /// Noise-driven LOS jitter at the loop's nominal gain, µrad (`None` without a loop or for a
     /// smoother).
     pub fn los_noise_jitter_urad(&self, est: &Estimator) -> Result<Option<f64>, OptimalError> {
-        if self.stabilize.is_none() || est.lag_samples > 0 {
+        if self.stabilize.is_none() || est.feedback().is_none() {
             return Ok(None);
         }
         let cache = match self.loop_cache.get() {

@@ -11,15 +11,23 @@
 //! | [`discrete`] | Van Loan discretization, the steady filter (the core's Riccati solver) |
 //! | [`filter`] | the model filter for an objective (`rate`, `noise`, `los`), run over records |
 //! | [`metrics`] | static level, rate error, sines, LOS jitter, 45° crossover of any estimator |
+//! | [`optimum`] | the causal optimum by Riccati and by Wiener–Hopf |
+//! | [`robust`] | the benefit with the bandwidths mis-stated |
+//! | [`identify`] | a sensor's bandwidth from a log with a known excitation |
+//! | [`smoother`] | the fixed-lag smoother of the model |
 //! | [`lti`] | a state-space estimator and its two transfer paths |
 //! | [`mat`] | a small dense matrix |
 
 pub mod discrete;
 pub mod filter;
+pub mod identify;
 pub mod lti;
 pub mod mat;
 pub mod metrics;
 pub mod model;
+pub mod optimum;
+pub mod robust;
+pub mod smoother;
 
 pub use filter::{ModelFilter, Objective};
 pub use metrics::{Estimator, Metrics, Scenario};

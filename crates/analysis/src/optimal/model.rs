@@ -783,21 +783,28 @@ impl ContinuousModel {
             labels,
             sample_period_s: t,
         };
-        Ok(model.with_measurement_floor())
+        Ok(model.with_measurement_floor(sensors))
     }
 
-    /// Gives every measurement without white noise the floor of the module docs.
-    fn with_measurement_floor(mut self) -> Self {
-        let m = self.h.rows();
-        let (phi, q) = super::discrete::van_loan(&self.a, &self.w, self.sample_period_s);
-        // Stationary covariance of the noise-driven states, by doubling.
-        let stationary = super::discrete::stationary_covariance(&phi, &q);
-        for j in 0..m {
+    /// Gives every measurement without white noise the floor of the module docs: `10⁻¹²` of the
+    /// channel's stationary noise variance (`N² B_n` of each coloured part, `B_n` its noise
+    /// bandwidth), or `10⁻²⁴` in SI units for a noiseless channel.
+    fn with_measurement_floor(mut self, sensors: &AxisSensors) -> Self {
+        let coloured = |r: &Response, psd: f64| psd * r.noise_bandwidth_hz().unwrap_or(0.0);
+        let mut noise = [
+            coloured(&sensors.gyro_response, sensors.gyro_filtered_noise_psd),
+            0.0,
+        ];
+        for g in &sensors.accel_groups {
+            noise[1] += coloured(&g.response, g.filtered_noise_psd) * 1.0;
+        }
+        for j in 0..self.h.rows() {
             if self.r[(j, j)] <= 0.0 {
-                let hj = self.h.row(j).to_vec();
-                let v = stationary.as_ref().map_or(0.0, |p| p.quad(&hj));
-                let v = if v.is_finite() && v > 0.0 { v } else { 1.0 };
-                self.r[(j, j)] = 1e-12 * v;
+                self.r[(j, j)] = if noise[j] > 0.0 {
+                    1e-12 * noise[j]
+                } else {
+                    1e-24
+                };
             }
         }
         self

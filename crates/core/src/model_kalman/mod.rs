@@ -208,9 +208,10 @@ impl<T: Real, const N: usize, const M: usize> ModelKalman<T, N, M> {
     pub fn new(model: &DiscreteModel<N, M>) -> Result<Self, Error> {
         let steady = model.steady_state()?;
         // DC response (I − A)⁻¹ K, for a start without transient.
-        let mut aug = [[0.0f64; N]; 3];
+        // N (N + M) ≤ 2 N² since M ≤ N.
+        let mut aug = [[[0.0f64; N]; N]; 2];
         let w = N + M;
-        let a = &mut aug.as_flattened_mut()[..N * w];
+        let a = &mut aug.as_flattened_mut().as_flattened_mut()[..N * w];
         for i in 0..N {
             for j in 0..N {
                 a[i * w + j] = if i == j { 1.0 } else { 0.0 } - steady.closed_loop[i][j];
@@ -378,6 +379,8 @@ impl<T: Real, const N: usize, const M: usize> ModelKalman<T, N, M> {
     /// Runs a block: `out[i]` from `inputs[j][i]`, over the shortest length.
     pub fn process(&self, s: &mut ModelState<T, N, M>, inputs: [&[T]; M], out: &mut [T]) {
         let n = inputs.iter().fold(out.len(), |n, c| n.min(c.len()));
+        // Slicing every channel to `n` first lets the bounds checks go.
+        let inputs = inputs.map(|c| &c[..n]);
         for (i, o) in out[..n].iter_mut().enumerate() {
             let z = core::array::from_fn(|j| inputs[j][i]);
             *o = self.step(s, z);
@@ -405,7 +408,7 @@ impl<T: Real, const N: usize, const M: usize> ModelKalman<T, N, M> {
         }
         let mut c = [0.0f64; N];
         c[0] = 1.0;
-        let mut work = [[[Complex::new(0.0, 0.0); N]; N]; 5];
+        let mut work = [[[Complex::new(0.0, 0.0); N]; N]; 6];
         let (h, wd) = lti::transfer_and_derivative(
             N,
             flat(&self.steady.closed_loop),

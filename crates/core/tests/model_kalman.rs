@@ -1,0 +1,386 @@
+//! The model filter against independent references: scipy's `solve_discrete_are` and
+//! filterpy 2.0.0's `KalmanFilter` (`reference/optimal/dare.json`, `filterpy.json`, made by
+//! `reference/optimal/make_optimal_goldens.py`), closed forms for missing samples, and the
+//! frequency response against a direct evaluation and a numerically unwrapped phase.
+//!
+//! Tolerances: Riccati solutions 1e-9 of the largest entry of `P` (doubling against scipy's
+//! generalized Schur method on models whose `P` spans up to 12 decades); traces 1e-9 of the
+//! trace's largest value (2000 steps of a contracting recursion); `f32` 1e-4.
+
+mod common;
+
+use common::floats;
+use gyroaid_core::Error;
+use gyroaid_core::model_kalman::{DiscreteModel, ModelKalman, dare};
+use num_complex::Complex64;
+use serde_json::Value;
+
+fn golden(name: &str) -> Value {
+    let path = format!(
+        "{}/../../reference/optimal/{name}",
+        env!("CARGO_MANIFEST_DIR")
+    );
+    let text = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{path}: {e}"));
+    serde_json::from_str(&text).unwrap_or_else(|e| panic!("{path}: {e}"))
+}
+
+fn flat(v: &Value) -> Vec<f64> {
+    v.as_array().unwrap().iter().flat_map(floats).collect()
+}
+
+fn fixed<const R: usize, const C: usize>(v: &Value) -> [[f64; C]; R] {
+    let f = flat(v);
+    assert_eq!(f.len(), R * C);
+    core::array::from_fn(|i| core::array::from_fn(|j| f[i * C + j]))
+}
+
+fn model<const N: usize, const M: usize>(case: &Value) -> DiscreteModel<N, M> {
+    DiscreteModel {
+        sample_period_s: 1.0 / 800.0,
+        phi: fixed(&case["phi"]),
+        q: fixed(&case["q"]),
+        h: fixed(&case["h"]),
+        r: fixed(&case["r"]),
+    }
+}
+
+fn max_abs(v: &[f64]) -> f64 {
+    v.iter().fold(0.0, |m, x| m.max(x.abs()))
+}
+
+#[test]
+fn riccati_solutions_match_scipy() {
+    let g = golden("dare.json");
+    let cases = g["cases"].as_array().unwrap();
+    assert!(cases.len() >= 17);
+    for case in cases {
+        let name = case["name"].as_str().unwrap();
+        let n = case["n"].as_u64().unwrap() as usize;
+        let m = case["m"].as_u64().unwrap() as usize;
+        let (phi, q, h, r) = (
+            flat(&case["phi"]),
+            flat(&case["q"]),
+            flat(&case["h"]),
+            flat(&case["r"]),
+        );
+        let want = flat(&case["p"]);
+        let mut p = vec![0.0; n * n];
+        let mut work = vec![0.0; dare::work_len(n, m).max(dare::gains_work_len(n, m))];
+        let it = dare::solve(n, m, &phi, &q, &h, &r, &mut p, &mut work).unwrap();
+        let scale = max_abs(&want);
+        for (i, (a, b)) in p.iter().zip(&want).enumerate() {
+            assert!(
+                (a - b).abs() <= 1e-9 * scale,
+                "{name}: P[{i}] = {a:e}, scipy {b:e} ({it} iterations)"
+            );
+        }
+        let (mut k, mut cl, mut post, mut single) = (
+            vec![0.0; n * m],
+            vec![0.0; n * n],
+            vec![0.0; n * n],
+            vec![0.0; m * n],
+        );
+        dare::gains(
+            n,
+            m,
+            &phi,
+            &h,
+            &r,
+            &p,
+            dare::GainsOut {
+                gain: &mut k,
+                closed_loop: &mut cl,
+                p_posterior: &mut post,
+                single_channel_gain: &mut single,
+            },
+            &mut work[..dare::gains_work_len(n, m)],
+        )
+        .unwrap();
+        let (kw, pw) = (flat(&case["k"]), flat(&case["p_posterior"]));
+        let (ks, ps) = (max_abs(&kw), max_abs(&pw));
+        for (a, b) in k.iter().zip(&kw) {
+            assert!((a - b).abs() <= 1e-8 * ks, "{name}: K {a:e} vs {b:e}");
+        }
+        for (a, b) in post.iter().zip(&pw) {
+            assert!((a - b).abs() <= 1e-8 * ps, "{name}: P⁺ {a:e} vs {b:e}");
+        }
+    }
+}
+
+#[test]
+fn fixed_size_steady_state_matches_scipy() {
+    let g = golden("dare.json");
+    let case = g["cases"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|c| c["name"] == "default platform x, 4 states")
+        .unwrap();
+    let s = model::<4, 2>(case).steady_state().unwrap();
+    let want: [[f64; 4]; 4] = fixed(&case["p"]);
+    let k: [[f64; 2]; 4] = fixed(&case["k"]);
+    let scale = max_abs(want.as_flattened());
+    for i in 0..4 {
+        for j in 0..4 {
+            assert!((s.p_prior[i][j] - want[i][j]).abs() <= 1e-9 * scale);
+        }
+        for j in 0..2 {
+            assert!((s.gain[i][j] - k[i][j]).abs() <= 1e-8 * k[i][j].abs().max(1e-3));
+        }
+    }
+    // 4 states, two measurements: 16 + 8 multiply-adds per sample.
+    assert!(s.iterations < 40, "{}", s.iterations);
+}
+
+fn trace<const N: usize, const M: usize>(case: &Value) {
+    let name = case["name"].as_str().unwrap();
+    let kf = ModelKalman::<f64, N, M>::new(&model::<N, M>(case)).unwrap();
+    let z = case["z"].as_array().unwrap();
+    let x_ref = case["x"].as_array().unwrap();
+    let mut s = kf.state_zero();
+    let mut s32 = ModelKalman::<f32, N, M>::new(&model::<N, M>(case))
+        .unwrap()
+        .state_zero();
+    let kf32 = ModelKalman::<f32, N, M>::new(&model::<N, M>(case)).unwrap();
+    let mut scale = [0.0f64; N];
+    for x in x_ref {
+        for (sc, v) in scale.iter_mut().zip(floats(x)) {
+            *sc = sc.max(v.abs());
+        }
+    }
+    for (i, (zi, xi)) in z.iter().zip(x_ref).enumerate() {
+        let zi = floats(zi);
+        let zz: [f64; M] = core::array::from_fn(|j| zi[j]);
+        let rate = kf.step(&mut s, zz);
+        let r32 = kf32.step(&mut s32, zz.map(|v| v as f32));
+        let xi = floats(xi);
+        for j in 0..N {
+            assert!(
+                (s.x[j] - xi[j]).abs() <= 1e-9 * scale[j],
+                "{name} step {i} state {j}: {:e} vs filterpy {:e}",
+                s.x[j],
+                xi[j]
+            );
+        }
+        assert_eq!(rate, s.x[0]);
+        assert!(
+            (f64::from(r32) - xi[0]).abs() <= 1e-4 * scale[0],
+            "{name} step {i}: f32 {r32:e} vs {:e}",
+            xi[0]
+        );
+    }
+}
+
+#[test]
+fn traces_match_filterpy() {
+    let g = golden("filterpy.json");
+    let cases = g["cases"].as_array().unwrap();
+    trace::<4, 2>(&cases[0]);
+    trace::<3, 1>(&cases[1]);
+}
+
+fn default_model() -> DiscreteModel<4, 2> {
+    let g = golden("dare.json");
+    let case = g["cases"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|c| c["name"] == "default platform x, 4 states")
+        .unwrap()
+        .clone();
+    model(&case)
+}
+
+#[test]
+fn missing_samples_predict_or_update_with_one_channel() {
+    let m = default_model();
+    let kf = ModelKalman::<f64, 4, 2>::new(&m).unwrap();
+    let st = *kf.steady_state();
+    let x0 = [0.01, 0.5, 0.011, 0.4];
+    // Both missing: x = Φ x.
+    let mut s = kf.state(x0);
+    kf.step(&mut s, [f64::NAN, f64::INFINITY]);
+    for i in 0..4 {
+        let want: f64 = (0..4).map(|j| m.phi[i][j] * x0[j]).sum();
+        assert!((s.x[i] - want).abs() <= 1e-15 * want.abs().max(1e-3));
+    }
+    assert_eq!(s.missing, [1, 1]);
+    // Gyro missing: x = x⁻ + K_a (z_a − h_a x⁻), K_a = P h_aᵀ/(h_a P h_aᵀ + r_aa).
+    let mut s = kf.state(x0);
+    let za = 0.3;
+    kf.step(&mut s, [f64::NAN, za]);
+    let prior: Vec<f64> = (0..4)
+        .map(|i| (0..4).map(|j| m.phi[i][j] * x0[j]).sum())
+        .collect();
+    let p = st.p_prior;
+    let ph: Vec<f64> = (0..4)
+        .map(|i| (0..4).map(|j| p[i][j] * m.h[1][j]).sum())
+        .collect();
+    let hph: f64 = (0..4).map(|i| m.h[1][i] * ph[i]).sum::<f64>() + m.r[1][1];
+    let nu = za - (0..4).map(|i| m.h[1][i] * prior[i]).sum::<f64>();
+    for i in 0..4 {
+        let want = prior[i] + ph[i] / hph * nu;
+        assert!((s.x[i] - want).abs() <= 1e-12 * want.abs().max(1e-3), "{i}");
+    }
+    assert_eq!(s.missing, [1, 0]);
+}
+
+#[test]
+fn a_constant_input_keeps_the_dc_state() {
+    let kf = ModelKalman::<f64, 4, 2>::new(&default_model()).unwrap();
+    let z = [0.2, 0.0];
+    let mut s = kf.state_for(z);
+    let x0 = s.x;
+    for _ in 0..1000 {
+        kf.step(&mut s, z);
+    }
+    for i in 0..4 {
+        assert!(
+            (s.x[i] - x0[i]).abs() <= 1e-12,
+            "{i}: {} vs {}",
+            s.x[i],
+            x0[i]
+        );
+    }
+    assert!(
+        (x0[0] - 0.2).abs() < 1e-9,
+        "a constant gyro is the rate: {}",
+        x0[0]
+    );
+}
+
+#[test]
+fn bad_models_are_named() {
+    let good = default_model();
+    let mut m = good;
+    m.phi[1][2] = f64::NAN;
+    assert_eq!(
+        ModelKalman::<f32, 4, 2>::new(&m).unwrap_err(),
+        Error::NonFinite { parameter: "phi" }
+    );
+    let mut m = good;
+    m.q[0][0] = -1.0;
+    assert_eq!(
+        ModelKalman::<f32, 4, 2>::new(&m).unwrap_err(),
+        Error::NotPositiveDefinite { parameter: "q" }
+    );
+    let mut m = good;
+    m.r = [[1.0, 2.0], [2.0, 1.0]];
+    assert_eq!(
+        ModelKalman::<f32, 4, 2>::new(&m).unwrap_err(),
+        Error::NotPositiveDefinite { parameter: "r" }
+    );
+    let mut m = good;
+    m.sample_period_s = 0.0;
+    assert!(matches!(
+        ModelKalman::<f32, 4, 2>::new(&m).unwrap_err(),
+        Error::NotPositive {
+            parameter: "sample_period_s",
+            ..
+        }
+    ));
+    // An unstable mode the measurements cannot see: no stabilizing solution.
+    let mut m = good;
+    m.phi = [
+        [1.0, 0.0, 0.0, 0.0],
+        [0.0, 1.1, 0.0, 0.0],
+        [0.0, 0.0, 0.5, 0.0],
+        [0.0, 0.0, 0.0, 0.5],
+    ];
+    m.h = [[1.0, 0.0, 0.0, 0.0], [0.0, 0.0, 1.0, 0.0]];
+    assert!(matches!(
+        ModelKalman::<f32, 4, 2>::new(&m).unwrap_err(),
+        Error::NoConvergence { .. }
+    ));
+    // Three measurements are not supported.
+    let m3 = DiscreteModel::<4, 3> {
+        sample_period_s: 1e-3,
+        phi: good.phi,
+        q: good.q,
+        h: [[1.0, 0.0, 0.0, 0.0]; 3],
+        r: [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]],
+    };
+    assert!(matches!(
+        ModelKalman::<f32, 4, 3>::new(&m3).unwrap_err(),
+        Error::OutOfRange {
+            parameter: "measurements",
+            ..
+        }
+    ));
+}
+
+#[test]
+fn response_matches_direct_evaluation_and_unwrapped_phase() {
+    let kf = ModelKalman::<f64, 4, 2>::new(&default_model()).unwrap();
+    let st = *kf.steady_state();
+    let fs = 800.0;
+    for input in 0..2 {
+        // Direct: c (I − A w)⁻¹ K e_j by Cramer-free Gaussian elimination in complex numbers.
+        let direct = |f: f64| -> Complex64 {
+            let w = Complex64::from_polar(1.0, -core::f64::consts::TAU * f / fs);
+            let mut a = [[Complex64::new(0.0, 0.0); 5]; 4];
+            for i in 0..4 {
+                for j in 0..4 {
+                    let id = if i == j { 1.0 } else { 0.0 };
+                    a[i][j] = Complex64::new(id, 0.0) - w * st.closed_loop[i][j];
+                }
+                a[i][4] = Complex64::new(st.gain[i][input], 0.0);
+            }
+            for c in 0..4 {
+                let p = (c..4)
+                    .max_by(|&x, &y| a[x][c].norm().total_cmp(&a[y][c].norm()))
+                    .unwrap();
+                a.swap(c, p);
+                for r in 0..4 {
+                    if r != c {
+                        let f = a[r][c] / a[c][c];
+                        for k in c..5 {
+                            let v = a[c][k];
+                            a[r][k] -= f * v;
+                        }
+                    }
+                }
+            }
+            a[0][4] / a[0][0]
+        };
+        // Unwrap along a fine grid from near DC, as numpy.unwrap would.
+        let grid: Vec<f64> = (0..=40_000)
+            .map(|i| 1e-3 * (399.0f64 / 1e-3).powf(i as f64 / 40_000.0))
+            .collect();
+        let mut phase = direct(grid[0]).arg();
+        let mut prev = phase;
+        for (i, &f) in grid.iter().enumerate() {
+            let h = direct(f);
+            if i > 0 {
+                let mut d = h.arg() - prev;
+                d -= core::f64::consts::TAU * (d / core::f64::consts::TAU).round();
+                phase += d;
+            }
+            prev = h.arg();
+            if i % 4000 == 0 {
+                let r = kf.path_response(input, f).unwrap();
+                assert!(
+                    (r.h - h).norm() <= 1e-10 * h.norm(),
+                    "input {input} at {f} Hz"
+                );
+                assert!(
+                    (r.phase_rad - phase).abs() < 1e-6,
+                    "input {input} at {f} Hz: {} vs {phase}",
+                    r.phase_rad
+                );
+                // Group delay against the phase's slope.
+                let df = 1e-4 * f;
+                let slope = (kf.path_response(input, f + df).unwrap().phase_rad
+                    - kf.path_response(input, f - df).unwrap().phase_rad)
+                    / (2.0 * core::f64::consts::TAU * df);
+                assert!(
+                    (r.group_delay_s + slope).abs() <= 1e-5 * r.group_delay_s.abs().max(1e-4),
+                    "group delay {} vs {}",
+                    r.group_delay_s,
+                    -slope
+                );
+            }
+        }
+    }
+    assert!(kf.path_response(2, 1.0).is_err());
+}
