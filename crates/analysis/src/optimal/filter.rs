@@ -302,6 +302,17 @@ impl ModelFilter {
             }
         };
         let mut out = vec![0.0; gyro_rad_s.len()];
+        if !rate_is_state_zero(&self.discrete) && n <= super::lti::MAX_LOOP_STATES {
+            // The rate is not a state (a spectrum prior, the optimum): run the state-space form
+            // in f64 from rest; missing samples count as zero.
+            let mut x = [0.0; super::lti::MAX_LOOP_STATES];
+            for (k, o) in out.iter_mut().enumerate() {
+                let z = |v: f64| if v.is_finite() { v } else { 0.0 };
+                let a = accel.map_or(0.0, |a| z(a[k]));
+                *o = self.lti.step(&mut x, z(gyro_rad_s[k]), a);
+            }
+            return Ok(out);
+        }
         macro_rules! run {
             ($($n:literal),*) => {
                 match (n, accel) {
@@ -327,6 +338,11 @@ impl ModelFilter {
     }
 }
 
+/// Whether the rate is state 0 (the core's filters output state 0).
+fn rate_is_state_zero(d: &DiscreteModel) -> bool {
+    d.rate_row.first() == Some(&1.0) && d.rate_row[1..].iter().all(|v| *v == 0.0)
+}
+
 /// The core's fixed-size model of `d` (state 0 must be the rate).
 pub fn core_model<const N: usize, const M: usize>(
     d: &DiscreteModel,
@@ -337,7 +353,7 @@ pub fn core_model<const N: usize, const M: usize>(
             max: N,
         });
     }
-    if d.rate_row.first() != Some(&1.0) || d.rate_row[1..].iter().any(|v| *v != 0.0) {
+    if !rate_is_state_zero(d) {
         return Err(OptimalError::OutOfRange {
             parameter: "rate_row",
             value: f64::NAN,

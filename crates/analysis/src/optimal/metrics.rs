@@ -523,3 +523,52 @@ pub struct Metrics {
     /// Highest crossover with the scenario's phase margin, Hz.
     pub crossover_hz: Option<f64>,
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::optimal::filter::{ModelFilter, Objective};
+
+    #[test]
+    fn loop_cache_equals_the_loop_models_prediction() {
+        let p = Platform::paper_default();
+        let sc = Scenario::new(&p, Axis::X).unwrap();
+        let model = ModelFilter::for_objective(&sc, Objective::Rate, None).unwrap();
+        for est in [
+            Estimator::raw(p.sample_rate_hz),
+            Estimator::paper(&p, Axis::X).unwrap(),
+            model.estimator(),
+        ] {
+            let cached = sc.los_noise_jitter_urad(&est).unwrap().unwrap();
+            let m = sc.loop_model(&est).unwrap().unwrap();
+            let direct = m.noise_jitter_var(1.0).sqrt() * 1e6;
+            assert!(
+                (cached / direct - 1.0).abs() < 1e-12,
+                "{}: {cached} vs {direct}",
+                est.label
+            );
+        }
+    }
+
+    #[test]
+    fn integrals_are_converged() {
+        // The default grid against one 4× finer: the noise of the model filter.
+        let p = Platform::paper_default();
+        let sc = Scenario::new(&p, Axis::X).unwrap();
+        let e = ModelFilter::for_objective(&sc, Objective::Rate, None)
+            .unwrap()
+            .estimator();
+        let coarse = sc.noise_variance_coarse(&e);
+        let fine = sc.noise_variance(&e);
+        let finer = {
+            let g = |f: f64| {
+                let (fg, fa) = e.paths(f);
+                let (sg, sa) = sc.noise().psd(f);
+                fg.norm_sqr() * sg + fa.norm_sqr() * sa
+            };
+            g(F_LOW_HZ) * F_LOW_HZ + integrate_log(F_LOW_HZ, 400.0, 4 * INTERVALS, g)
+        };
+        assert!((fine / finer - 1.0).abs() < 1e-8, "{fine} vs {finer}");
+        assert!((coarse / finer - 1.0).abs() < 1e-6, "{coarse} vs {finer}");
+    }
+}
