@@ -9,6 +9,8 @@ mod noise_allan; // the Allan family against allantools, Stable32, NIST SP 1065 
 mod noise_ieee952; // IEEE-952 terms on synthetic five-term noise
 mod noise_levels; // the paper's noise level against closed forms
 mod noise_welch; // Welch PSD against scipy.signal
+mod optimal_end_to_end; // the model filter on simulated logs
+mod optimal_filter; // the model filter, the optimum and the smoother, analytically
 mod sim_kinematics; // the simulator's rigid-body kinematics against closed forms
 mod sim_motion_file; // motion files and simulated columns
 mod sim_noise; // the sensor noise models' spectra and Allan deviations

@@ -4,6 +4,7 @@
 mod array_solver; // the least-squares accelerometer-array solver against the rigid-body model
 mod filter_behaviour; // the filters' behaviour against closed forms (noise, lag, bias offset)
 mod filterpy_kalman; // the Kalman filters step by step against filterpy
+mod model_kalman; // the model filter against scipy's DARE and filterpy
 mod properties; // invariants under random parameters (proptest)
 mod pt1_betaflight; // PT1 against Betaflight's recursion
 mod scipy_butterworth; // Butterworth design and responses against scipy.signal

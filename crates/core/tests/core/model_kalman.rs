@@ -7,9 +7,7 @@
 //! generalized Schur method on models whose `P` spans up to 12 decades); traces 1e-9 of the
 //! trace's largest value (2000 steps of a contracting recursion); `f32` 1e-4.
 
-mod common;
-
-use common::floats;
+use crate::common::floats;
 use gyroaid_core::Error;
 use gyroaid_core::model_kalman::{DiscreteModel, ModelKalman, dare};
 use num_complex::Complex64;

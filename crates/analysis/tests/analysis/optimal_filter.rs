@@ -4,7 +4,7 @@
 //! smoother against state augmentation, and the targets of issue 13.
 //!
 //! Goldens: `reference/optimal/*.json` (`reference/optimal/make_optimal_goldens.py`).
-//! Print the whole table: `cargo test -p gyroaid-analysis --release --test optimal_filter --
+//! Print the whole table: `cargo test -p gyroaid-analysis --release --test analysis --
 //! --nocapture print_the_table`.
 
 use std::sync::Arc;
