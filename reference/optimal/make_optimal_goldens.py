@@ -17,8 +17,9 @@ Writes, in this folder:
                       platform's model and on the gyro-only model, started at the steady
                       posterior covariance, on measurements simulated from the model.
 * metrics.json     -- the metrics of the default platform's estimators as frequency-domain
-                      integrals (trapezoid on a 200001-point log grid) and the optimum from the
-                      8-state model's Riccati solution.
+                      integrals (trapezoid on a 200001-point log grid), the optimum from the
+                      8-state model's Riccati solution, and the open-loop LOS bound (the M1
+                      model augmented with the 1 Hz high-passed angle).
 
 Everything is SI (rad, rad/s, rad/s^2, s, Hz); seeds are fixed, so the output is the same on
 every run.
@@ -273,6 +274,40 @@ def metric_cases():
     return out
 
 
+def los_bound():
+    """The open-loop LOS bound: the M1 model augmented with u = s/(s^2 + sqrt2 w s + w^2) omega
+    (the LOS angle through a 2nd-order Butterworth high-pass at 1 Hz); posterior std of u."""
+    mo = model(motion_m1())
+    n = mo["a"].shape[0]
+    w = 2 * np.pi * 1.0
+    a = np.zeros((n + 2, n + 2))
+    a[:n, :n] = mo["a"]
+    a[n, n + 1] = 1
+    a[n + 1, n] = -w * w
+    a[n + 1, n + 1] = -np.sqrt(2) * w
+    a[n + 1, :n] = mo["rate"]
+    ww = np.zeros((n + 2, n + 2))
+    ww[:n, :n] = mo["w"]
+    phi, q = van_loan(a, ww, T)
+    h = np.zeros((2, n + 2))
+    h[:, :n] = mo["h"]
+    # scipy's solve_discrete_are loses the relative accuracy of this small entry (P_uu is 1e-7
+    # of the largest entry of P; its result is 0.23 % low), so the bound comes from the plain
+    # Riccati recursion over 50000 steps (62 s of data; it has settled to 1e-15 after 20000);
+    # scipy's value is kept beside it.
+    r = mo["r"]
+    p = q.copy()
+    eye = np.eye(n + 2)
+    for _ in range(50000):
+        s = h @ p @ h.T + r
+        k = p @ h.T @ np.linalg.inv(s)
+        post = (eye - k @ h) @ p @ (eye - k @ h).T + k @ r @ k.T
+        p = phi @ post @ phi.T + q
+    v = post[n + 1, n + 1]
+    _, _, post_scipy, _ = steady(dict(phi=phi, q=q, h=h, r=r))
+    return float(np.sqrt(v)), float(np.sqrt(post_scipy[n + 1, n + 1]))
+
+
 def dump(name, obj):
     obj = dict(tool=TOOL, **obj)
     with open(os.path.join(HERE, name), "w") as f:
@@ -299,6 +334,8 @@ def main():
     dump("metrics.json", dict(
         grid="trapezoid on numpy.geomspace(1e-5, 400, 200001) Hz",
         motion="M1: 0.01 (deg/s)^2/Hz, analog Butterworth HP2 0.5 Hz x LP4 20 Hz",
+        los_bound_rad=los_bound()[0],
+        los_bound_scipy_dare_rad=los_bound()[1],
         cases=metric_cases()))
 
 

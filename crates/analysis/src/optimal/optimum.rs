@@ -20,7 +20,7 @@ use super::OptimalError;
 use super::filter::ModelFilter;
 use super::mat::Mat;
 use super::metrics::Scenario;
-use super::model::MotionPrior;
+use super::model::{ContinuousModel, MotionPrior};
 
 /// The causal optimum of the rate under the scenario's motion (method 1).
 #[derive(Clone, Debug)]
@@ -42,6 +42,54 @@ pub fn rate_optimum(scenario: &Scenario) -> Result<Optimum, OptimalError> {
         rate_error_rms_rad_s: filter.model_rate_std_rad_s(),
         filter,
     })
+}
+
+/// An open-loop bound for the line-of-sight jitter: the RMS error of the best causal estimate
+/// of the LOS angle `∫ω` through a 2nd-order Butterworth high-pass at `corner_hz` (the jitter's
+/// definition), from the scenario's sensors under its motion (distortion included), rad. The
+/// model of [`rate_optimum`] with two more states driven by the rate,
+/// `u = s/(s² + √2 ω_h s + ω_h²) · ω`, and the posterior variance of `u` from its Riccati
+/// solution. A loop closed on any rate filter does not reach it: it integrates the filtered
+/// rate instead of estimating the angle.
+pub fn los_bound(scenario: &Scenario, corner_hz: f64) -> Result<f64, OptimalError> {
+    if !(corner_hz.is_finite()
+        && corner_hz > 0.0
+        && corner_hz < 0.25 * scenario.sensors.sample_rate_hz)
+    {
+        return Err(OptimalError::OutOfRange {
+            parameter: "corner_hz",
+            value: corner_hz,
+            allowed: "0 < f < fs/4".into(),
+        });
+    }
+    let c = ContinuousModel::new(&scenario.sensors, &MotionPrior::Spectrum(scenario.motion))?;
+    let n = c.states();
+    let w = TAU * corner_hz;
+    let mut a = Mat::zeros(n + 2, n + 2);
+    a.set_block(0, 0, &c.a);
+    a[(n, n + 1)] = 1.0;
+    a[(n + 1, n)] = -w * w;
+    a[(n + 1, n + 1)] = -core::f64::consts::SQRT_2 * w;
+    for j in 0..n {
+        a[(n + 1, j)] = c.rate_row[j];
+    }
+    let mut wm = Mat::zeros(n + 2, n + 2);
+    wm.set_block(0, 0, &c.w);
+    let mut h = Mat::zeros(c.measurements(), n + 2);
+    h.set_block(0, 0, &c.h);
+    let mut target = vec![0.0; n + 2];
+    target[n + 1] = 1.0;
+    let aug = ContinuousModel {
+        a,
+        w: wm,
+        h,
+        r: c.r.clone(),
+        rate_row: target.clone(),
+        labels: (0..n + 2).map(|i| format!("x{i}")).collect(),
+        sample_period_s: c.sample_period_s,
+    };
+    let steady = aug.discretize().steady()?;
+    Ok(steady.p_posterior.quad(&target).max(0.0).sqrt())
 }
 
 /// Points of the uniform frequency grid of the covariances (`2¹⁸`: 1.5 mHz at 800 Hz).

@@ -102,7 +102,9 @@ fn static_level_from_a_simulated_static_log() {
     let p = Platform::paper_default();
     let sc = Scenario::new(&p, Axis::X).unwrap();
     let f = ModelFilter::for_objective(&sc, Objective::Rate, None).unwrap();
-    let out = sim(&p, &Motion::stationary(), 120.0, 3);
+    // 480 s: the two filters' levels differ by 0.8 %, and on 120 s records their ratio
+    // scatters by about 1 % from seed to seed.
+    let out = sim(&p, &Motion::stationary(), 480.0, 3);
     let (g, a, _) = channels(&p, &out);
     let model = f.run(&g, Some(&a)).unwrap();
     let paper = paper_run(&p, &g, &a);

@@ -14,7 +14,7 @@ use gyroaid_analysis::optimal::filter::{ModelFilter, Objective};
 use gyroaid_analysis::optimal::mat::Mat;
 use gyroaid_analysis::optimal::metrics::{Estimator, Metrics, Scenario};
 use gyroaid_analysis::optimal::model::{AxisSensors, ContinuousModel, MotionPrior};
-use gyroaid_analysis::optimal::optimum::{fir_wiener_rate_error, rate_optimum};
+use gyroaid_analysis::optimal::optimum::{fir_wiener_rate_error, los_bound, rate_optimum};
 use gyroaid_analysis::optimal::robust::bandwidth_robustness;
 use gyroaid_analysis::optimal::smoother::FixedLagSmoother;
 use gyroaid_analysis::platform::Platform;
@@ -197,6 +197,13 @@ fn optimum_by_riccati_and_by_wiener_hopf_agree() {
         opt.rate_error_rms_rad_s
     );
     let short = fir_wiener_rate_error(&sc, 64).unwrap();
+    // The open-loop LOS bound against numpy's Riccati recursion on the same augmented model.
+    let los = los_bound(&sc, 1.0).unwrap();
+    let want = golden("metrics.json")["los_bound_rad"].as_f64().unwrap();
+    assert!(
+        (los / want - 1.0).abs() < 1e-8,
+        "LOS bound {los:e} vs numpy {want:e}"
+    );
     assert!(short > fir, "more taps do no worse: {short} vs {fir}");
 }
 
@@ -379,6 +386,10 @@ fn print_the_table() {
             m.crossover_hz.map_or("—".into(), |v| format!("{v:.1}")),
         );
     }
+    println!(
+        "open-loop LOS bound {:.2} µrad",
+        los_bound(&sc, 1.0).unwrap() * 1e6
+    );
     println!(
         "optimum (Riccati) {:.5} °/s; FIR Wiener 512 taps {:.5} °/s",
         opt.rate_error_rms_rad_s * DEG_PER_RAD,
