@@ -126,7 +126,7 @@ fn fixed_size_steady_state_matches_scipy() {
             assert!((s.gain[i][j] - k[i][j]).abs() <= 1e-8 * k[i][j].abs().max(1e-3));
         }
     }
-    // 4 states, two measurements: 16 + 8 multiply-adds per sample.
+    eprintln!("doubling iterations: {}", s.iterations);
     assert!(s.iterations < 40, "{}", s.iterations);
 }
 
