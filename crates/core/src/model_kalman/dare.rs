@@ -17,9 +17,9 @@
 //! ```
 //!
 //! `H_k → P` quadratically: iteration `k` accounts for `2ᵏ` steps of the Riccati recursion, so
-//! a filter whose slowest closed-loop mode has time constant `τ` samples needs about
-//! `log₂ τ + 5` iterations. It needs `R` positive definite (a channel without white measurement
-//! noise must be given a small floor).
+//! the iterations grow with the logarithm of the slowest closed-loop time constant (9 for the
+//! default platform's 4-state model). It needs `R` positive definite (a channel without white
+//! measurement noise must be given a small floor).
 
 use super::dense::{gauss_jordan, is_positive_definite, mul, mul_nt, norm1, symmetrize};
 use crate::error::Error;
