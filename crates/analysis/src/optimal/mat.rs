@@ -163,7 +163,7 @@ impl Mat {
             .sum::<f64>()
     }
 
-    /// `self⁻¹ b` by Gauss–Jordan with partial pivoting; `None` when singular.
+    /// `self⁻¹ b` by Gauss–Jordan with partial pivoting (the core's); `None` when singular.
     pub fn solve(&self, b: &Mat) -> Option<Mat> {
         assert_eq!(self.rows, self.cols, "solve needs a square matrix");
         assert_eq!(self.rows, b.rows, "solve shapes");
@@ -174,32 +174,8 @@ impl Mat {
             a[i * w..i * w + n].copy_from_slice(self.row(i));
             a[i * w + n..(i + 1) * w].copy_from_slice(b.row(i));
         }
-        for col in 0..n {
-            let p =
-                (col..n).max_by(|&x, &y| a[x * w + col].abs().total_cmp(&a[y * w + col].abs()))?;
-            let piv = a[p * w + col];
-            if !(piv.abs() > 0.0 && piv.is_finite()) {
-                return None;
-            }
-            if p != col {
-                for j in 0..w {
-                    a.swap(p * w + j, col * w + j);
-                }
-            }
-            let inv = 1.0 / a[col * w + col];
-            for j in 0..w {
-                a[col * w + j] *= inv;
-            }
-            for r in 0..n {
-                if r != col {
-                    let f = a[r * w + col];
-                    if f != 0.0 {
-                        for j in 0..w {
-                            a[r * w + j] -= f * a[col * w + j];
-                        }
-                    }
-                }
-            }
+        if !gyroaid_core::model_kalman::dense::gauss_jordan(&mut a, n, w) {
+            return None;
         }
         let mut x = Mat::zeros(n, b.cols);
         for i in 0..n {

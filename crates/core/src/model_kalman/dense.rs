@@ -1,5 +1,6 @@
 //! Small dense matrices on row-major slices, for the offline solves of the model filter (no
-//! allocation: the caller owns every buffer).
+//! allocation: the caller owns every buffer). [`gauss_jordan`] is public for the host-side
+//! model building, which solves its small systems with it.
 
 use num_complex::Complex;
 
@@ -48,7 +49,7 @@ pub(crate) fn norm1(a: &[f64]) -> f64 {
 /// Gauss–Jordan elimination with partial pivoting on the `n × w` row-major block `a` (`w ≥ n`):
 /// on success the left `n × n` block is the identity and the right `n × (w − n)` block is
 /// `A⁻¹ B` for `a = [A | B]`. `false` when `A` is singular (or not finite).
-pub(crate) fn gauss_jordan(a: &mut [f64], n: usize, w: usize) -> bool {
+pub fn gauss_jordan(a: &mut [f64], n: usize, w: usize) -> bool {
     for col in 0..n {
         let mut p = col;
         let mut best = a[col * w + col].abs();

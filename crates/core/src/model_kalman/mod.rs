@@ -54,7 +54,7 @@
 //! the continuous phase of [`crate::response`], see [`lti`]).
 
 pub mod dare;
-mod dense;
+pub mod dense;
 pub mod lti;
 
 use num_complex::Complex;
@@ -425,7 +425,7 @@ impl<T: Real, const N: usize, const M: usize> ModelKalman<T, N, M> {
         let principal = h.arg();
         let tau = core::f64::consts::TAU;
         let phase_rad = if h.norm() > 0.0 {
-            principal + tau * ((estimate - principal) / tau).round()
+            principal + tau * num_traits::Float::round((estimate - principal) / tau)
         } else {
             0.0
         };

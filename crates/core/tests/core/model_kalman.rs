@@ -107,14 +107,8 @@ fn riccati_solutions_match_scipy() {
 
 #[test]
 fn fixed_size_steady_state_matches_scipy() {
-    let g = golden("dare.json");
-    let case = g["cases"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .find(|c| c["name"] == "default platform x, 4 states")
-        .unwrap();
-    let s = model::<4, 2>(case).steady_state().unwrap();
+    let case = default_case();
+    let s = model::<4, 2>(&case).steady_state().unwrap();
     let want: [[f64; 4]; 4] = fixed(&case["p"]);
     let k: [[f64; 2]; 4] = fixed(&case["k"]);
     let scale = max_abs(want.as_flattened());
@@ -177,16 +171,18 @@ fn traces_match_filterpy() {
     trace::<3, 1>(&cases[1]);
 }
 
-fn default_model() -> DiscreteModel<4, 2> {
-    let g = golden("dare.json");
-    let case = g["cases"]
+fn default_case() -> Value {
+    golden("dare.json")["cases"]
         .as_array()
         .unwrap()
         .iter()
         .find(|c| c["name"] == "default platform x, 4 states")
         .unwrap()
-        .clone();
-    model(&case)
+        .clone()
+}
+
+fn default_model() -> DiscreteModel<4, 2> {
+    model(&default_case())
 }
 
 #[test]
