@@ -201,7 +201,7 @@ impl ModelFilter {
             });
         }
         let sensors = &scenario.sensors;
-        let raw = scenario.noise_variance_coarse(&Estimator::raw(sensors.sample_rate_hz));
+        let raw = scenario.noise_variance_coarse(&Estimator::raw(sensors.sample_rate_hz)?);
         let cost = |log_j: f64, log_s: f64| -> Result<f64, OptimalError> {
             let f = Self::design(
                 sensors,

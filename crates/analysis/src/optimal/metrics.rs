@@ -32,6 +32,7 @@ use std::sync::{Arc, OnceLock};
 use gyroaid_core::Axis;
 use gyroaid_core::FrequencyResponse;
 use gyroaid_core::butterworth;
+use gyroaid_core::filter::PassThrough;
 use gyroaid_core::kalman::{RateKalmanConfig, SteadyStateRate};
 use num_complex::Complex64 as C64;
 use serde::Serialize;
@@ -91,14 +92,18 @@ enum Kind {
 }
 
 impl Estimator {
-    /// The raw gyro.
-    pub fn raw(sample_rate_hz: f64) -> Self {
-        Self {
+    /// The raw gyro (`sample_rate_hz` > 0).
+    pub fn raw(sample_rate_hz: f64) -> Result<Self, OptimalError> {
+        let pass = PassThrough::new(sample_rate_hz).map_err(|source| OptimalError::Core {
+            context: "raw gyro".into(),
+            source,
+        })?;
+        Ok(Self {
             label: "raw gyro".into(),
-            kind: Kind::Filter(Feedback::Raw),
+            kind: Kind::Filter(Feedback::Raw(pass)),
             lag_samples: 0,
             sample_rate_hz,
-        }
+        })
     }
 
     /// A Butterworth low-pass on the gyro.
@@ -437,7 +442,7 @@ impl Scenario {
                     return Ok(None);
                 };
                 let probe = if cfg.platform.accelerometers.is_empty() {
-                    Estimator::raw(cfg.platform.sample_rate_hz)
+                    Estimator::raw(cfg.platform.sample_rate_hz)?
                 } else {
                     Estimator::paper(&cfg.platform, self.sensors.axis)?
                 };
@@ -535,7 +540,7 @@ mod tests {
         let sc = Scenario::new(&p, Axis::X).unwrap();
         let model = ModelFilter::for_objective(&sc, Objective::Rate, None).unwrap();
         for est in [
-            Estimator::raw(p.sample_rate_hz),
+            Estimator::raw(p.sample_rate_hz).unwrap(),
             Estimator::paper(&p, Axis::X).unwrap(),
             model.estimator(),
         ] {

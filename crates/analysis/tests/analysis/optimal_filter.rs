@@ -92,7 +92,7 @@ fn metrics_of(sc: &Scenario) -> Vec<Metrics> {
     let fs = p.sample_rate_hz;
     let model = ModelFilter::for_objective(sc, Objective::Rate, None).unwrap();
     [
-        Estimator::raw(fs),
+        Estimator::raw(fs).unwrap(),
         Estimator::butterworth(2, 50.0, fs).unwrap(),
         Estimator::paper(&p, Axis::X).unwrap(),
         model.estimator(),
@@ -274,7 +274,7 @@ fn issue_targets_hold_analytically() {
     let paper = sc
         .evaluate(&Estimator::paper(&p, Axis::X).unwrap())
         .unwrap();
-    let raw = sc.evaluate(&Estimator::raw(800.0)).unwrap();
+    let raw = sc.evaluate(&Estimator::raw(800.0).unwrap()).unwrap();
     let rate = ModelFilter::for_objective(&sc, Objective::Rate, None).unwrap();
     let m = sc.evaluate(&rate.estimator()).unwrap();
     assert_eq!(rate.states(), 4);
