@@ -19,8 +19,10 @@
 
 use core::f64::consts::TAU;
 
+use gyroaid_core::filter::{RateFilter, SampleCounts};
 use gyroaid_core::model_kalman::lti::{transfer, transfer_work_len};
-use num_complex::Complex64 as C64;
+use gyroaid_core::{Real, Response};
+use num_complex::{Complex, Complex64 as C64};
 
 use super::OptimalError;
 use super::filter::ModelFilter;
@@ -250,5 +252,168 @@ impl FixedLagSmoother {
                 v
             })
             .collect())
+    }
+}
+
+/// The running state of a [`FixedLagSmoother`] used as a [`RateFilter`]: the predictor's
+/// state and the last `L + 1` prior rates and innovations.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SmootherState {
+    /// The predicted state `x̂_{k+1|k}` after the last sample.
+    x: Vec<f64>,
+    /// `c x̂_{j|j−1}` of the last `L + 1` samples, oldest at `head`.
+    prior_rate: Vec<f64>,
+    /// `ν_j` of the same samples, `M` per sample.
+    innovations: Vec<f64>,
+    /// The slot of the oldest sample.
+    head: usize,
+    /// Missing (non-finite) samples per measurement.
+    missing: [u32; 2],
+    /// Room for the next predicted state (no allocation per sample).
+    next: Vec<f64>,
+}
+
+impl FixedLagSmoother {
+    /// The state as if the measurements had been `z0` forever: the predictor's DC state and a
+    /// history of `L + 1` samples at it, with no innovation.
+    fn steady_state_at(&self, z0: &[f64]) -> SmootherState {
+        let (n, m) = (self.rate_row.len(), self.h.rows());
+        let z0 = Mat::from_vec(m, 1, z0.to_vec());
+        let x = Mat::identity(n)
+            .sub(&self.predictor_loop)
+            .solve(&self.predictor_gain.mul(&z0))
+            .map_or_else(|| vec![0.0; n], |x0| x0.col(0));
+        let rate = dot(&self.rate_row, &x);
+        SmootherState {
+            x,
+            prior_rate: vec![rate; self.lag_samples + 1],
+            innovations: vec![0.0; (self.lag_samples + 1) * m],
+            head: 0,
+            missing: [0; 2],
+            next: vec![0.0; n],
+        }
+    }
+
+    /// One sample of the streaming smoother (module docs): returns `ω̂_{k−L|k}`.
+    fn push(&self, s: &mut SmootherState, z: [f64; 2]) -> f64 {
+        let m = self.h.rows();
+        let slots = self.lag_samples + 1;
+        let mut nu = [0.0; 2];
+        for j in 0..m {
+            if z[j].is_finite() {
+                nu[j] = z[j] - dot(self.h.row(j), &s.x);
+            } else {
+                s.missing[j] = s.missing[j].saturating_add(1);
+            }
+        }
+        // The newest sample takes the oldest slot; the oldest is then the one after it.
+        let slot = s.head;
+        s.prior_rate[slot] = dot(&self.rate_row, &s.x);
+        s.innovations[slot * m..(slot + 1) * m].copy_from_slice(&nu[..m]);
+        s.head = (slot + 1) % slots;
+        for (i, o) in s.next.iter_mut().enumerate() {
+            *o = dot(self.phi.row(i), &s.x)
+                + (0..m)
+                    .map(|j| self.predictor_gain[(i, j)] * nu[j])
+                    .sum::<f64>();
+        }
+        core::mem::swap(&mut s.x, &mut s.next);
+        // ω̂_{k−L|k} = c x̂_{k−L|k−L−1} + Σ_i (c W_i) ν_{k−L+i}, the oldest slot first.
+        let oldest = s.head;
+        let mut v = s.prior_rate[oldest];
+        for (i, g) in self.output_gain.iter().enumerate() {
+            let at = (oldest + i) % slots;
+            v += dot(g, &s.innovations[at * m..(at + 1) * m]);
+        }
+        v
+    }
+
+    /// The response of input `j` with the lag, as the core's [`Response`]: the phase is the
+    /// principal phase of the lag-free response `H e^{j2πfLT}` minus `2πfLT`, the group delay
+    /// its central difference over `±10⁻⁶ fs`.
+    fn response(&self, input: usize, freq_hz: f64) -> Response<f64> {
+        let path = |f: f64| {
+            let (g, a) = self.paths(f);
+            if input == 0 { g } else { a }
+        };
+        let lag_s = self.lag_samples as f64 / self.sample_rate_hz;
+        let phase = |f: f64| (path(f) * C64::from_polar(1.0, TAU * f * lag_s)).arg() - TAU * f * lag_s;
+        let h = path(freq_hz);
+        let phase_rad = phase(freq_hz);
+        let df = 1e-6 * self.sample_rate_hz;
+        let group_delay_s = -(phase(freq_hz + df) - phase(freq_hz - df)) / (TAU * 2.0 * df);
+        Response {
+            freq_hz,
+            h,
+            gain: h.norm(),
+            phase_rad,
+            phase_delay_s: if freq_hz == 0.0 {
+                group_delay_s
+            } else {
+                -phase_rad / (TAU * freq_hz)
+            },
+            group_delay_s,
+        }
+    }
+}
+
+fn dot(a: &[f64], b: &[f64]) -> f64 {
+    a.iter().zip(b).map(|(x, y)| x * y).sum()
+}
+
+fn to_t<T: Real>(r: Response<f64>) -> Response<T> {
+    Response {
+        freq_hz: T::from_f64(r.freq_hz),
+        h: Complex::new(T::from_f64(r.h.re), T::from_f64(r.h.im)),
+        gain: T::from_f64(r.gain),
+        phase_rad: T::from_f64(r.phase_rad),
+        phase_delay_s: T::from_f64(r.phase_delay_s),
+        group_delay_s: T::from_f64(r.group_delay_s),
+    }
+}
+
+/// The smoother as a [`RateFilter`] for streams: at step `k` it returns the rate of sample
+/// `k − L` ([`lag_samples`](RateFilter::lag_samples)); computed in `f64` whatever `T`. Unlike
+/// [`FixedLagSmoother::run`] it does not shorten the lag at the end of a record (a stream has
+/// no end): the last `L` samples' estimates come out only with `L` more inputs.
+impl<T: Real> RateFilter<T> for FixedLagSmoother {
+    type State = SmootherState;
+
+    fn step(&self, state: &mut SmootherState, gyro_rad_s: T, accel_rad_s2: T) -> T {
+        T::from_f64(self.push(state, [gyro_rad_s.to_f64(), accel_rad_s2.to_f64()]))
+    }
+
+    /// At the rate with zero acceleration, the `L` samples before the start at it too.
+    fn start(&self, rate_rad_s: T) -> SmootherState {
+        let z0 = [rate_rad_s.to_f64(), 0.0];
+        self.steady_state_at(&z0[..self.h.rows()])
+    }
+
+    fn sample_rate_hz(&self) -> T {
+        T::from_f64(self.sample_rate_hz)
+    }
+
+    fn uses_acceleration(&self) -> bool {
+        self.h.rows() > 1
+    }
+
+    fn gyro_response(&self, freq_hz: T) -> Response<T> {
+        to_t(self.response(0, freq_hz.to_f64()))
+    }
+
+    fn accel_response(&self, freq_hz: T) -> Option<Response<T>> {
+        (self.h.rows() > 1).then(|| to_t(self.response(1, freq_hz.to_f64())))
+    }
+
+    fn lag_samples(&self) -> usize {
+        self.lag_samples
+    }
+
+    fn counts(&self, state: &SmootherState) -> Option<SampleCounts> {
+        Some(SampleCounts {
+            missing_gyro: state.missing[0],
+            missing_accel: if self.h.rows() > 1 { state.missing[1] } else { 0 },
+            rejected: 0,
+        })
     }
 }

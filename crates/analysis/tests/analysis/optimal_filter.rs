@@ -23,11 +23,7 @@ use gyroaid_core::units::DEG_PER_RAD;
 use serde_json::Value;
 
 fn golden(name: &str) -> Value {
-    let path = format!(
-        "{}/../../reference/optimal/{name}",
-        env!("CARGO_MANIFEST_DIR")
-    );
-    serde_json::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap()
+    gyroaid_testkit::golden::json(&format!("optimal/{name}"))
 }
 
 fn mat(v: &Value) -> Mat {
@@ -207,17 +203,11 @@ fn optimum_by_riccati_and_by_wiener_hopf_agree() {
     assert!(short > fir, "more taps do no worse: {short} vs {fir}");
 }
 
-#[test]
-fn smoother_matches_state_augmentation() {
-    let sc = scenario();
-    let f = ModelFilter::for_objective(&sc, Objective::Rate, None).unwrap();
-    let d = &f.discrete;
+/// The model of `d` augmented with the rate at the last `lag` samples: its filter estimates
+/// `ω_{k−lag}` from everything up to `k`; the rate row picks the oldest copy.
+fn augmented(d: &DiscreteModel, lag: usize) -> DiscreteModel {
     let n = d.states();
-    for lag in [0usize, 1, 8, 24] {
-        let s = FixedLagSmoother::new(&f, lag).unwrap();
-        // Augment the state with the rate at the last `lag` samples: the filter of the
-        // augmented model estimates ω_{k−lag} from everything up to k.
-        let na = n + lag;
+    let na = n + lag;
         let mut phi = Mat::zeros(na, na);
         phi.set_block(0, 0, &d.phi);
         for j in 0..lag {
@@ -233,15 +223,25 @@ fn smoother_matches_state_augmentation() {
         h.set_block(0, 0, &d.h);
         let mut rate_row = vec![0.0; na];
         rate_row[if lag == 0 { 0 } else { na - 1 }] = 1.0;
-        let aug = DiscreteModel {
+        DiscreteModel {
             phi,
             q,
             h,
             r: d.r.clone(),
-            rate_row: rate_row.clone(),
+            rate_row,
             labels: vec![String::new(); na],
             sample_period_s: d.sample_period_s,
-        };
+        }
+}
+
+#[test]
+fn smoother_matches_state_augmentation() {
+    let sc = scenario();
+    let f = ModelFilter::for_objective(&sc, Objective::Rate, None).unwrap();
+    for lag in [0usize, 1, 8, 24] {
+        let s = FixedLagSmoother::new(&f, lag).unwrap();
+        let aug = augmented(&f.discrete, lag);
+        let rate_row = aug.rate_row.clone();
         let st = aug.steady().unwrap();
         let want = st.p_posterior.quad(&rate_row).sqrt();
         let got = s.model_rate_std_rad_s();
@@ -263,6 +263,85 @@ fn smoother_matches_state_augmentation() {
             (a.0 - b.0).norm() < 1e-12 && (a.1 - b.1).norm() < 1e-12,
             "{freq} Hz"
         );
+    }
+}
+
+/// The smoother as a streaming `RateFilter` against the steady filter of the augmented model
+/// run sample by sample (an independent construction: one Riccati solution of the larger
+/// model instead of the smoother's gains). Both start from a zero state, so as linear
+/// time-invariant maps they agree from the first sample: 1e-9 of the signal's scale. The
+/// streaming output at step `k` is `run`'s output for sample `k − L` (1e-12).
+#[test]
+fn streaming_smoother_matches_the_augmented_filter_and_the_batch() {
+    use gyroaid_core::RateFilter;
+    use rand::SeedableRng;
+    use rand_distr::{Distribution, Normal};
+    let sc = scenario();
+    let f = ModelFilter::for_objective(&sc, Objective::Rate, None).unwrap();
+    let n_samples = 3000;
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(13);
+    let noise = Normal::new(0.0, 1.0).unwrap();
+    let w = core::f64::consts::TAU * 7.0;
+    let mut gyro: Vec<f64> = (0..n_samples)
+        .map(|k| 0.2 * (w * k as f64 / 800.0).sin() + 0.002 * noise.sample(&mut rng))
+        .collect();
+    let mut accel: Vec<f64> = (0..n_samples)
+        .map(|k| 0.2 * w * (w * k as f64 / 800.0).cos() + 0.5 * noise.sample(&mut rng))
+        .collect();
+    gyro[0] = 0.0;
+    accel[0] = 0.0;
+    for lag in [0usize, 1, 8, 24] {
+        let s = FixedLagSmoother::new(&f, lag).unwrap();
+        assert_eq!(RateFilter::<f64>::lag_samples(&s), lag);
+        assert!(RateFilter::<f64>::uses_acceleration(&s));
+        let mut state = RateFilter::<f64>::start(&s, 0.0);
+        let mut stream = vec![0.0; n_samples];
+        s.step_slice(&mut state, &gyro, &accel, &mut stream);
+        // The augmented model's steady filter, x = A x + K z, from zero.
+        let aug = augmented(&f.discrete, lag);
+        let st = aug.steady().unwrap();
+        let mut x = vec![0.0; aug.states()];
+        let scale = 0.2;
+        for k in 0..n_samples {
+            let ax = st.closed_loop.mul_vec(&x);
+            x = (0..x.len())
+                .map(|i| ax[i] + st.gain[(i, 0)] * gyro[k] + st.gain[(i, 1)] * accel[k])
+                .collect();
+            let want: f64 = aug.rate_row.iter().zip(&x).map(|(c, v)| c * v).sum();
+            assert!(
+                (stream[k] - want).abs() <= 1e-9 * scale,
+                "lag {lag}, step {k}: {} vs augmented {want}",
+                stream[k]
+            );
+        }
+        let batch = s.run(&gyro, Some(&accel)).unwrap();
+        for k in lag..n_samples {
+            assert!(
+                (stream[k] - batch[k - lag]).abs() <= 1e-12 * scale,
+                "lag {lag}, step {k}: {} vs batch {}",
+                stream[k],
+                batch[k - lag]
+            );
+        }
+        // The analytic response is the smoother's paths, lag included: the phase is the
+        // principal one up to 2π, and the group delay the slope of the phase unwrapped on a
+        // 0.01 Hz step (1e-4 s: the slope's curvature over the step).
+        for freq in [2.0, 15.0] {
+            let r = RateFilter::<f64>::gyro_response(&s, freq);
+            let (fg, _) = s.paths(freq);
+            assert!((r.h - fg).norm() < 1e-15, "lag {lag}");
+            let turns = (r.phase_rad - fg.arg()) / core::f64::consts::TAU;
+            assert!((turns - turns.round()).abs() < 1e-9, "lag {lag}: {turns}");
+            let df = 0.01;
+            let (lo, hi) = (s.paths(freq - df).0, s.paths(freq + df).0);
+            let slope = (hi / lo).arg() / (core::f64::consts::TAU * 2.0 * df);
+            assert!(
+                (r.group_delay_s + slope).abs() < 1e-4 * (1.0 + r.group_delay_s.abs()),
+                "lag {lag} at {freq} Hz: group delay {} s vs {} s",
+                r.group_delay_s,
+                -slope
+            );
+        }
     }
 }
 

@@ -59,7 +59,10 @@ pub mod lti;
 
 use num_complex::Complex;
 
+use num_traits::Float;
+
 use crate::error::{Error, sample_period};
+use crate::filter::{RateFilter, SampleCounts};
 use crate::real::Real;
 use crate::response::Response;
 
@@ -425,7 +428,7 @@ impl<T: Real, const N: usize, const M: usize> ModelKalman<T, N, M> {
         let principal = h.arg();
         let tau = core::f64::consts::TAU;
         let phase_rad = if h.norm() > 0.0 {
-            principal + tau * num_traits::Float::round((estimate - principal) / tau)
+            principal + tau * Float::round((estimate - principal) / tau)
         } else {
             0.0
         };
@@ -441,6 +444,127 @@ impl<T: Real, const N: usize, const M: usize> ModelKalman<T, N, M> {
             phase_rad,
             phase_delay_s,
             group_delay_s: group_delay_samples / fs,
+        })
+    }
+}
+
+/// The gain of the gyro path at the crossover, `1/√2` (−3 dB).
+const CROSSOVER_GAIN: f64 = core::f64::consts::FRAC_1_SQRT_2;
+
+impl<T: Real, const N: usize, const M: usize> ModelKalman<T, N, M> {
+    /// The gyro/accelerometer crossover, Hz: the lowest frequency at which the gyro path's gain
+    /// falls to `1/√2` (−3 dB); below it the gyro carries the rate, above it the accelerometers.
+    /// For the paper's one-state filter this is within 0.1 % of
+    /// [`crossover_hz`](crate::filter::crossover_hz) for `K ≤ 0.1`. `None` for the gyro-only
+    /// filter (`M = 1`: nothing to cross over to) and when the gain stays above `1/√2` up to
+    /// Nyquist.
+    pub fn gyro_crossover_hz(&self) -> Option<f64> {
+        if M < 2 {
+            return None;
+        }
+        let fs = 1.0 / self.model.sample_period_s;
+        let excess = |f: f64| -> f64 {
+            self.path_response(0, f)
+                .map_or(f64::NAN, |r| r.gain - CROSSOVER_GAIN)
+        };
+        // The first sign change on a log grid from 1 mHz to Nyquist, then bisection in ln f.
+        const GRID: usize = 256;
+        let (lo_hz, hi_hz) = (1e-3, 0.5 * fs);
+        let ratio = Float::powf(hi_hz / lo_hz, 1.0 / GRID as f64);
+        let mut prev = lo_hz;
+        if !(excess(prev) > 0.0) {
+            return None;
+        }
+        for i in 1..=GRID {
+            let f = if i == GRID { hi_hz } else { prev * ratio };
+            if excess(f) <= 0.0 {
+                let (mut a, mut b) = (prev, f);
+                for _ in 0..60 {
+                    let mid = Float::sqrt(a * b);
+                    if excess(mid) > 0.0 { a = mid } else { b = mid }
+                }
+                return Some(Float::sqrt(a * b));
+            }
+            prev = f;
+        }
+        None
+    }
+
+    fn response_in<U: Real>(&self, input: usize, freq_hz: U) -> Response<U> {
+        let nan = U::nan();
+        match self.path_response(input, freq_hz.to_f64()) {
+            Ok(r) => Response {
+                freq_hz,
+                h: Complex::new(U::from_f64(r.h.re), U::from_f64(r.h.im)),
+                gain: U::from_f64(r.gain),
+                phase_rad: U::from_f64(r.phase_rad),
+                phase_delay_s: U::from_f64(r.phase_delay_s),
+                group_delay_s: U::from_f64(r.group_delay_s),
+            },
+            Err(_) => Response {
+                freq_hz,
+                h: Complex::new(nan, nan),
+                gain: nan,
+                phase_rad: nan,
+                phase_delay_s: nan,
+                group_delay_s: nan,
+            },
+        }
+    }
+}
+
+/// The model filter as a [`RateFilter`]: the gyro is measurement 0, the angular acceleration
+/// measurement 1 of a two-measurement model (`M = 2`); a gyro-only model (`M = 1`) ignores
+/// `α`. A non-finite input is missing ([`ModelKalman::step`]).
+impl<T: Real, const N: usize, const M: usize> RateFilter<T> for ModelKalman<T, N, M> {
+    type State = ModelState<T, N, M>;
+
+    #[inline(always)]
+    fn step(&self, state: &mut Self::State, gyro_rad_s: T, accel_rad_s2: T) -> T {
+        let z = core::array::from_fn(|j| if j == 0 { gyro_rad_s } else { accel_rad_s2 });
+        ModelKalman::step(self, state, z)
+    }
+
+    /// The DC state of a constant gyro at the rate and zero acceleration
+    /// ([`state_for`](ModelKalman::state_for)).
+    fn start(&self, rate_rad_s: T) -> Self::State {
+        self.state_for(core::array::from_fn(|j| {
+            if j == 0 { rate_rad_s } else { T::zero() }
+        }))
+    }
+
+    fn sample_rate_hz(&self) -> T {
+        T::from_f64(1.0 / self.model.sample_period_s)
+    }
+
+    fn uses_acceleration(&self) -> bool {
+        M > 1
+    }
+
+    /// `K[0][0]`, the rate's gain on the gyro innovation.
+    fn steady_gain(&self) -> Option<T> {
+        Some(T::from_f64(self.steady.gain[0][0]))
+    }
+
+    /// [`gyro_crossover_hz`](ModelKalman::gyro_crossover_hz): the rate loop is not first
+    /// order, so `K[0][0]` does not give it.
+    fn crossover_hz(&self) -> Option<T> {
+        self.gyro_crossover_hz().map(T::from_f64)
+    }
+
+    fn gyro_response(&self, freq_hz: T) -> Response<T> {
+        self.response_in(0, freq_hz)
+    }
+
+    fn accel_response(&self, freq_hz: T) -> Option<Response<T>> {
+        (M > 1).then(|| self.response_in(1, freq_hz))
+    }
+
+    fn counts(&self, state: &Self::State) -> Option<SampleCounts> {
+        Some(SampleCounts {
+            missing_gyro: state.missing[0],
+            missing_accel: if M > 1 { state.missing[M - 1] } else { 0 },
+            rejected: 0,
         })
     }
 }

@@ -14,12 +14,7 @@ use num_complex::Complex64;
 use serde_json::Value;
 
 fn golden(name: &str) -> Value {
-    let path = format!(
-        "{}/../../reference/optimal/{name}",
-        env!("CARGO_MANIFEST_DIR")
-    );
-    let text = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{path}: {e}"));
-    serde_json::from_str(&text).unwrap_or_else(|e| panic!("{path}: {e}"))
+    gyroaid_testkit::golden::json(&format!("optimal/{name}"))
 }
 
 fn flat(v: &Value) -> Vec<f64> {
@@ -377,4 +372,149 @@ fn response_matches_direct_evaluation_and_unwrapped_phase() {
         }
     }
     assert!(kf.path_response(2, 1.0).is_err());
+}
+
+fn gyro_only_model() -> DiscreteModel<3, 1> {
+    let g = golden("dare.json");
+    let case = g["cases"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|c| c["name"] == "default platform x, gyro only, 3 states")
+        .unwrap()
+        .clone();
+    model(&case)
+}
+
+/// A noisy 3 Hz sine (gyro, rad/s) and its derivative (rad/s²) with missing samples.
+fn noisy_inputs(n: usize) -> (Vec<f64>, Vec<f64>) {
+    use rand::SeedableRng;
+    use rand_distr::{Distribution, Normal};
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(15);
+    let noise = Normal::new(0.0, 1.0).unwrap();
+    let w = core::f64::consts::TAU * 3.0;
+    let mut gyro = Vec::with_capacity(n);
+    let mut accel = Vec::with_capacity(n);
+    for k in 0..n {
+        let t = k as f64 / 800.0;
+        gyro.push(0.1 * (w * t).sin() + 2e-3 * noise.sample(&mut rng));
+        accel.push(0.1 * w * (w * t).cos() + 0.5 * noise.sample(&mut rng));
+    }
+    for k in [10, 400, 401, 999] {
+        gyro[k] = f64::NAN;
+    }
+    gyro[555] = f64::INFINITY;
+    for k in [40, 41, 700] {
+        accel[k] = f64::NAN;
+    }
+    (gyro, accel)
+}
+
+/// `RateFilter` on the model filters: the trait's step is the filter's own step (checked
+/// against filterpy above) bit for bit, block and sample by sample, missing samples counted;
+/// the gyro-only filter ignores `α`; the start state holds a constant rate (1e-9: the DC
+/// solve's rounding); the responses are the filter's paths and pass DC (1e-9).
+#[test]
+fn model_filters_keep_the_rate_filter_interface() {
+    use gyroaid_core::RateFilter;
+    let n = 2000;
+    let (gyro, accel) = noisy_inputs(n);
+    let kf = ModelKalman::<f64, 4, 2>::new(&default_model()).unwrap();
+    let g = ModelKalman::<f64, 3, 1>::new(&gyro_only_model()).unwrap();
+    assert!(kf.uses_acceleration() && !g.uses_acceleration());
+    assert_eq!((kf.lag_samples(), g.lag_samples()), (0, 0));
+    assert_eq!(RateFilter::<f64>::sample_rate_hz(&kf), 800.0);
+
+    // Two measurements: the trait's (gyro, α) is the model's z = [gyro, α].
+    let mut s_trait = kf.start(0.0);
+    let mut s_own = kf.state_for([0.0, 0.0]);
+    let mut block = vec![0.0; n];
+    kf.step_slice(&mut s_trait, &gyro, &accel, &mut block);
+    for k in 0..n {
+        let own = ModelKalman::step(&kf, &mut s_own, [gyro[k], accel[k]]);
+        assert_eq!(block[k].to_bits(), own.to_bits(), "4 states, sample {k}");
+    }
+    let c = kf.counts(&s_trait).unwrap();
+    assert_eq!((c.missing_gyro, c.missing_accel, c.rejected), (5, 3, 0));
+
+    // The gyro alone: α is ignored, whatever it is.
+    let mut s_a = g.start(0.0);
+    let mut s_b = g.start(0.0);
+    let mut with_accel = vec![0.0; n];
+    let mut without = vec![0.0; n];
+    g.step_slice(&mut s_a, &gyro, &accel, &mut with_accel);
+    g.step_slice(&mut s_b, &gyro, &[], &mut without);
+    let mut s_own = g.state_for([0.0]);
+    for k in 0..n {
+        let own = ModelKalman::step(&g, &mut s_own, [gyro[k]]);
+        assert_eq!(with_accel[k].to_bits(), own.to_bits(), "3 states, sample {k}");
+        assert_eq!(without[k].to_bits(), own.to_bits(), "3 states, sample {k}");
+    }
+    let c = g.counts(&s_a).unwrap();
+    assert_eq!((c.missing_gyro, c.missing_accel), (5, 0));
+
+    // Started at a rate, a constant gyro at that rate (and α = 0) stays there; reset is start.
+    for rate in [0.3, -1.2] {
+        let mut s = kf.start(rate);
+        let mut sg = g.start(rate);
+        for k in 0..3000 {
+            let y = RateFilter::step(&kf, &mut s, rate, 0.0);
+            let yg = RateFilter::step(&g, &mut sg, rate, 0.0);
+            assert!((y - rate).abs() <= 1e-9 * rate.abs(), "{rate}, sample {k}: {y}");
+            assert!((yg - rate).abs() <= 1e-9 * rate.abs(), "{rate}, sample {k}: {yg}");
+        }
+        kf.reset(&mut s, rate);
+        assert_eq!(s, kf.start(rate));
+    }
+
+    // Responses: the filter's own paths; DC passes; α only where it is read.
+    for f_hz in [0.0, 2.0, 15.0, 120.0] {
+        let want = kf.path_response(0, f_hz).unwrap();
+        let got = kf.gyro_response(f_hz);
+        assert_eq!((got.h, got.phase_rad), (want.h, want.phase_rad));
+        let want_a = kf.path_response(1, f_hz).unwrap();
+        assert_eq!(kf.accel_response(f_hz).unwrap().h, want_a.h);
+    }
+    assert!(g.accel_response(1.0).is_none());
+    assert!((kf.gyro_response(0.0).gain - 1.0).abs() < 1e-9);
+    assert!((g.gyro_response(0.0).gain - 1.0).abs() < 1e-9);
+    assert_eq!(kf.steady_gain(), Some(kf.steady_state().gain[0][0]));
+
+    // f32 runs the same recursion to its rounding (1e-4 of the signal).
+    let kf32 = ModelKalman::<f32, 4, 2>::new(&default_model()).unwrap();
+    let (g32, a32): (Vec<f32>, Vec<f32>) = gyro
+        .iter()
+        .zip(&accel)
+        .map(|(&x, &y)| (x as f32, y as f32))
+        .unzip();
+    let mut out32 = vec![0.0f32; n];
+    let mut s32 = kf32.start(0.0);
+    kf32.step_slice(&mut s32, &g32, &a32, &mut out32);
+    for k in 0..n {
+        assert!(
+            (f64::from(out32[k]) - block[k]).abs() <= 1e-4 * 0.1,
+            "f32 sample {k}: {} vs {}",
+            out32[k],
+            block[k]
+        );
+    }
+}
+
+/// The model filter's crossover is where its gyro path falls to −3 dB: checked on the path
+/// itself (1e-9) and against a scan of 4000 log-spaced frequencies below it (the gain stays
+/// above 1/√2 there); the gyro-only filter has none.
+#[test]
+fn model_filter_crossover_is_the_gyro_paths_half_power_point() {
+    use gyroaid_core::RateFilter;
+    let kf = ModelKalman::<f64, 4, 2>::new(&default_model()).unwrap();
+    let fc = kf.crossover_hz().unwrap();
+    eprintln!("model filter crossover: {fc:.4} Hz");
+    let gain = |f: f64| kf.path_response(0, f).unwrap().gain;
+    assert!((gain(fc) - core::f64::consts::FRAC_1_SQRT_2).abs() < 1e-9);
+    for i in 0..4000 {
+        let f = 1e-3 * (fc / 1e-3).powf(i as f64 / 4000.0);
+        assert!(gain(f) > core::f64::consts::FRAC_1_SQRT_2, "{f} Hz");
+    }
+    let g = ModelKalman::<f64, 3, 1>::new(&gyro_only_model()).unwrap();
+    assert!(g.crossover_hz().is_none());
 }
