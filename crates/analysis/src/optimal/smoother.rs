@@ -337,7 +337,8 @@ impl FixedLagSmoother {
             if input == 0 { g } else { a }
         };
         let lag_s = self.lag_samples as f64 / self.sample_rate_hz;
-        let phase = |f: f64| (path(f) * C64::from_polar(1.0, TAU * f * lag_s)).arg() - TAU * f * lag_s;
+        let phase =
+            |f: f64| (path(f) * C64::from_polar(1.0, TAU * f * lag_s)).arg() - TAU * f * lag_s;
         let h = path(freq_hz);
         let phase_rad = phase(freq_hz);
         let df = 1e-6 * self.sample_rate_hz;
@@ -412,7 +413,11 @@ impl<T: Real> RateFilter<T> for FixedLagSmoother {
     fn counts(&self, state: &SmootherState) -> Option<SampleCounts> {
         Some(SampleCounts {
             missing_gyro: state.missing[0],
-            missing_accel: if self.h.rows() > 1 { state.missing[1] } else { 0 },
+            missing_accel: if self.h.rows() > 1 {
+                state.missing[1]
+            } else {
+                0
+            },
             rejected: 0,
         })
     }

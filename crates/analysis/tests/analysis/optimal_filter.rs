@@ -208,30 +208,30 @@ fn optimum_by_riccati_and_by_wiener_hopf_agree() {
 fn augmented(d: &DiscreteModel, lag: usize) -> DiscreteModel {
     let n = d.states();
     let na = n + lag;
-        let mut phi = Mat::zeros(na, na);
-        phi.set_block(0, 0, &d.phi);
-        for j in 0..lag {
-            if j == 0 {
-                phi[(n, 0)] = 1.0;
-            } else {
-                phi[(n + j, n + j - 1)] = 1.0;
-            }
+    let mut phi = Mat::zeros(na, na);
+    phi.set_block(0, 0, &d.phi);
+    for j in 0..lag {
+        if j == 0 {
+            phi[(n, 0)] = 1.0;
+        } else {
+            phi[(n + j, n + j - 1)] = 1.0;
         }
-        let mut q = Mat::zeros(na, na);
-        q.set_block(0, 0, &d.q);
-        let mut h = Mat::zeros(d.measurements(), na);
-        h.set_block(0, 0, &d.h);
-        let mut rate_row = vec![0.0; na];
-        rate_row[if lag == 0 { 0 } else { na - 1 }] = 1.0;
-        DiscreteModel {
-            phi,
-            q,
-            h,
-            r: d.r.clone(),
-            rate_row,
-            labels: vec![String::new(); na],
-            sample_period_s: d.sample_period_s,
-        }
+    }
+    let mut q = Mat::zeros(na, na);
+    q.set_block(0, 0, &d.q);
+    let mut h = Mat::zeros(d.measurements(), na);
+    h.set_block(0, 0, &d.h);
+    let mut rate_row = vec![0.0; na];
+    rate_row[if lag == 0 { 0 } else { na - 1 }] = 1.0;
+    DiscreteModel {
+        phi,
+        q,
+        h,
+        r: d.r.clone(),
+        rate_row,
+        labels: vec![String::new(); na],
+        sample_period_s: d.sample_period_s,
+    }
 }
 
 #[test]

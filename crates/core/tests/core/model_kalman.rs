@@ -447,7 +447,11 @@ fn model_filters_keep_the_rate_filter_interface() {
     let mut s_own = g.state_for([0.0]);
     for k in 0..n {
         let own = ModelKalman::step(&g, &mut s_own, [gyro[k]]);
-        assert_eq!(with_accel[k].to_bits(), own.to_bits(), "3 states, sample {k}");
+        assert_eq!(
+            with_accel[k].to_bits(),
+            own.to_bits(),
+            "3 states, sample {k}"
+        );
         assert_eq!(without[k].to_bits(), own.to_bits(), "3 states, sample {k}");
     }
     let c = g.counts(&s_a).unwrap();
@@ -460,8 +464,14 @@ fn model_filters_keep_the_rate_filter_interface() {
         for k in 0..3000 {
             let y = RateFilter::step(&kf, &mut s, rate, 0.0);
             let yg = RateFilter::step(&g, &mut sg, rate, 0.0);
-            assert!((y - rate).abs() <= 1e-9 * rate.abs(), "{rate}, sample {k}: {y}");
-            assert!((yg - rate).abs() <= 1e-9 * rate.abs(), "{rate}, sample {k}: {yg}");
+            assert!(
+                (y - rate).abs() <= 1e-9 * rate.abs(),
+                "{rate}, sample {k}: {y}"
+            );
+            assert!(
+                (yg - rate).abs() <= 1e-9 * rate.abs(),
+                "{rate}, sample {k}: {yg}"
+            );
         }
         kf.reset(&mut s, rate);
         assert_eq!(s, kf.start(rate));
