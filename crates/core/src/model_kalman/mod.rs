@@ -472,7 +472,8 @@ impl<T: Real, const N: usize, const M: usize> ModelKalman<T, N, M> {
         let (lo_hz, hi_hz) = (1e-3, 0.5 * fs);
         let ratio = Float::powf(hi_hz / lo_hz, 1.0 / GRID as f64);
         let mut prev = lo_hz;
-        if !(excess(prev) > 0.0) {
+        let at_lo = excess(prev);
+        if at_lo.is_nan() || at_lo <= 0.0 {
             return None;
         }
         for i in 1..=GRID {
