@@ -16,6 +16,7 @@ pub mod filter_response;
 pub mod ieee952;
 pub mod levels;
 pub mod log_filter;
+pub mod optimal;
 pub mod platform;
 pub mod progress;
 pub mod psd;

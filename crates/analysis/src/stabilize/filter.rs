@@ -130,13 +130,15 @@ impl FilterCase {
 }
 
 /// A built filter for one axis.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq)]
 pub(crate) enum Feedback {
     Raw(PassThrough<f64>),
     Sos(Sos<f64>),
     Pt1(Pt1<f64>),
     Kalman(SteadyStateRate<f64>),
     BiasAware(SteadyStateBiasAware<f64>),
+    /// A state-space estimator (the model filters of `crate::optimal`).
+    Lti(std::sync::Arc<crate::optimal::lti::Lti>),
 }
 
 /// The state of a [`Feedback`] filter.
@@ -147,17 +149,20 @@ pub(crate) enum FeedbackState {
     Pt1(Pt1State<f64>),
     Kalman(SteadyRateState<f64>),
     BiasAware(SteadyBiasState<f64>),
+    Lti([f64; crate::optimal::lti::MAX_LOOP_STATES]),
 }
 
-/// Evaluates `$body` with `$f` bound to the [`RateFilter`] inside a [`Feedback`].
+/// Evaluates `$body` with `$f` bound to the [`RateFilter`] inside a [`Feedback`], or `$lti_body`
+/// with `$lti` bound to a state-space estimator (not a core filter: any size, from the analysis).
 macro_rules! each_feedback {
-    ($feedback:expr, $f:ident => $body:expr) => {
+    ($feedback:expr, $f:ident => $body:expr, $lti:ident => $lti_body:expr) => {
         match $feedback {
             Feedback::Raw($f) => $body,
             Feedback::Sos($f) => $body,
             Feedback::Pt1($f) => $body,
             Feedback::Kalman($f) => $body,
             Feedback::BiasAware($f) => $body,
+            Feedback::Lti($lti) => $lti_body,
         }
     };
 }
@@ -226,6 +231,7 @@ impl Feedback {
             Feedback::Pt1(f) => FeedbackState::Pt1(f.start(0.0)),
             Feedback::Kalman(f) => FeedbackState::Kalman(f.start(0.0)),
             Feedback::BiasAware(f) => FeedbackState::BiasAware(f.start(0.0)),
+            Feedback::Lti(_) => FeedbackState::Lti([0.0; crate::optimal::lti::MAX_LOOP_STATES]),
         }
     }
 
@@ -242,6 +248,7 @@ impl Feedback {
             (Feedback::BiasAware(f), FeedbackState::BiasAware(st)) => {
                 f.step(st, gyro_rad_s, accel_rad_s2)
             }
+            (Feedback::Lti(f), FeedbackState::Lti(st)) => f.step(st, gyro_rad_s, accel_rad_s2),
             // A state from another filter: pass the gyro through (never built that way).
             _ => gyro_rad_s,
         }
@@ -249,21 +256,25 @@ impl Feedback {
 
     /// Response from the gyro input to the output (unitless).
     pub(crate) fn gyro_path(&self, freq_hz: f64) -> C64 {
-        each_feedback!(self, f => f.gyro_response(freq_hz).h)
+        each_feedback!(self, f => f.gyro_response(freq_hz).h, lti => lti.paths(freq_hz).0)
     }
 
     /// Response from the angular-acceleration input to the output, s.
     pub(crate) fn accel_path(&self, freq_hz: f64) -> C64 {
-        each_feedback!(self, f => f.accel_response(freq_hz)).map_or(C64::new(0.0, 0.0), |r| r.h)
+        each_feedback!(
+            self,
+            f => f.accel_response(freq_hz).map_or(C64::new(0.0, 0.0), |r| r.h),
+            lti => lti.paths(freq_hz).1
+        )
     }
 
     /// The steady-state rate gain `K` of a Kalman filter.
     pub(crate) fn kalman_gain(&self) -> Option<f64> {
-        each_feedback!(self, f => f.steady_gain())
+        each_feedback!(self, f => f.steady_gain(), _lti => None)
     }
 
     /// Whether the filter reads the accelerometers.
     pub(crate) fn uses_accel(&self) -> bool {
-        each_feedback!(self, f => f.uses_acceleration())
+        each_feedback!(self, f => f.uses_acceleration(), lti => lti.inputs() > 1)
     }
 }
