@@ -185,9 +185,9 @@ const ACF_MIN_POINTS: usize = 30;
 /// Riley's Stable32 documentation by allantoolkit, `tables.yml`; the octave sets here stop at
 /// the same `τ`, see [`super::TauSpec`]).
 fn stop_ratio(kind: AllanKind) -> usize {
-    match kind {
+    match kind.base() {
         AllanKind::Allan | AllanKind::Hadamard => 5,
-        AllanKind::Overlapping | AllanKind::Modified | AllanKind::OverlappingHadamard => 4,
+        _ => 4,
     }
 }
 
@@ -208,7 +208,7 @@ fn identify_at(z: &Phase<'_>, data_kind: DataKind, kind: AllanKind, m: usize) ->
         x.windows(2).map(|w| (w[1] - w[0]) / m as f64).collect()
     };
     let alpha = match data_kind {
-        DataKind::Rate if n_avg >= ACF_MIN_POINTS => {
+        DataKind::Rate | DataKind::Frequency if n_avg >= ACF_MIN_POINTS => {
             acf_noise_id(averages_upto(ACF_MAX_POINTS), false, d_max)
         }
         DataKind::Phase if n_phase.div_ceil(m) >= ACF_MIN_POINTS => acf_noise_id(

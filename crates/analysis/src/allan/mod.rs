@@ -47,7 +47,12 @@
 //! EDF and chi-square bounds at [`AllanOptions::confidence`] (default 0.683, 1 σ, as Stable32).
 
 pub mod ci;
+mod extended;
+mod par;
 mod sweep;
+pub mod theo;
+pub mod tie;
+pub mod total;
 
 use rayon::prelude::*;
 use serde::Serialize;
@@ -112,19 +117,111 @@ pub enum AllanKind {
     Hadamard,
     /// Overlapping Hadamard deviation (OHDEV), blind to a linear rate drift.
     OverlappingHadamard,
+    /// Time deviation (TDEV) `τ·MDEV/√3`, in the phase unit (rate unit × s).
+    Time,
+    /// Total deviation (TOTDEV), odd reflection at both ends (module [`total`]).
+    Total,
+    /// Modified total deviation (MTOTDEV, module [`total`]).
+    ModifiedTotal,
+    /// Time total deviation (TTOTDEV) `τ·MTOTDEV/√3`, in the phase unit.
+    TimeTotal,
+    /// Hadamard total deviation (HTOTDEV, module [`total`]).
+    HadamardTotal,
+    /// Theo1 at `τ = 0.75 m τ₀`, even `m` (module [`theo`]).
+    Theo1,
+    /// TheoBR: Theo1 with its bias removed by the record's own Allan variance.
+    TheoBr,
+    /// TheoH: OADEV below 20 % of the record length, TheoBR above.
+    TheoH,
+    /// Root-mean-square time-interval error, in the phase unit (module [`tie`]).
+    TieRms,
+    /// Maximum time-interval error, in the phase unit (module [`tie`]).
+    Mtie,
 }
 
 impl AllanKind {
-    /// Order of the phase difference: 2 for Allan, 3 for Hadamard.
-    pub fn order(self) -> u32 {
+    /// Every estimator, in the order of the module docs.
+    pub const ALL: [AllanKind; 15] = [
+        AllanKind::Allan,
+        AllanKind::Overlapping,
+        AllanKind::Modified,
+        AllanKind::Hadamard,
+        AllanKind::OverlappingHadamard,
+        AllanKind::Time,
+        AllanKind::Total,
+        AllanKind::ModifiedTotal,
+        AllanKind::TimeTotal,
+        AllanKind::HadamardTotal,
+        AllanKind::Theo1,
+        AllanKind::TheoBr,
+        AllanKind::TheoH,
+        AllanKind::TieRms,
+        AllanKind::Mtie,
+    ];
+
+    /// Stable32's / allantools' short name (`oadev`, `totdev`, `theo1`, `mtie`, …).
+    pub fn name(self) -> &'static str {
         match self {
+            AllanKind::Allan => "adev",
+            AllanKind::Overlapping => "oadev",
+            AllanKind::Modified => "mdev",
+            AllanKind::Hadamard => "hdev",
+            AllanKind::OverlappingHadamard => "ohdev",
+            AllanKind::Time => "tdev",
+            AllanKind::Total => "totdev",
+            AllanKind::ModifiedTotal => "mtotdev",
+            AllanKind::TimeTotal => "ttotdev",
+            AllanKind::HadamardTotal => "htotdev",
+            AllanKind::Theo1 => "theo1",
+            AllanKind::TheoBr => "theobr",
+            AllanKind::TheoH => "theoh",
+            AllanKind::TieRms => "tierms",
+            AllanKind::Mtie => "mtie",
+        }
+    }
+
+    /// The estimator of [`AllanKind::name`] `name` (case-insensitive).
+    pub fn from_name(name: &str) -> Option<AllanKind> {
+        let lower = name.trim().to_ascii_lowercase();
+        AllanKind::ALL.into_iter().find(|k| k.name() == lower)
+    }
+
+    /// Whether the deviation is in the phase unit (rate unit × s) rather than the rate unit.
+    pub fn in_phase_unit(self) -> bool {
+        matches!(
+            self,
+            AllanKind::Time | AllanKind::TimeTotal | AllanKind::TieRms | AllanKind::Mtie
+        )
+    }
+
+    /// The classic estimator whose noise identification (and, for TDEV, EDF) this one uses:
+    /// MDEV for TDEV, MTOTDEV and TTOTDEV, OHDEV for HTOTDEV, OADEV for the rest.
+    pub fn base(self) -> AllanKind {
+        match self {
+            AllanKind::Time | AllanKind::ModifiedTotal | AllanKind::TimeTotal => {
+                AllanKind::Modified
+            }
+            AllanKind::HadamardTotal => AllanKind::OverlappingHadamard,
+            AllanKind::Total
+            | AllanKind::Theo1
+            | AllanKind::TheoBr
+            | AllanKind::TheoH
+            | AllanKind::TieRms
+            | AllanKind::Mtie => AllanKind::Overlapping,
+            classic => classic,
+        }
+    }
+
+    /// Order of the phase difference: 2 for Allan, 3 for Hadamard (of [`AllanKind::base`]).
+    pub fn order(self) -> u32 {
+        match self.base() {
             AllanKind::Hadamard | AllanKind::OverlappingHadamard => 3,
             _ => 2,
         }
     }
 
     /// Number of terms at averaging factor `m` for `n_phase` phase points (Stable32's `#`);
-    /// zero when `m` is too large.
+    /// zero when `m` is not a valid factor of the estimator (too large; odd for Theo1).
     pub fn terms(self, n_phase: usize, m: usize) -> usize {
         if m == 0 {
             return 0;
@@ -134,15 +231,40 @@ impl AllanKind {
         let t = match self {
             AllanKind::Allan => (n - 1) / mi - 1,
             AllanKind::Overlapping => n - 2 * mi,
-            AllanKind::Modified => n - 3 * mi + 1,
+            AllanKind::Modified | AllanKind::Time => n - 3 * mi + 1,
             AllanKind::Hadamard => (n - 1) / mi - 2,
             AllanKind::OverlappingHadamard => n - 3 * mi,
+            AllanKind::Total if mi < n && n >= 3 => n - 2,
+            AllanKind::Total => 0,
+            AllanKind::ModifiedTotal | AllanKind::TimeTotal => n - 3 * mi + 1,
+            AllanKind::HadamardTotal if m == 1 => n - 3,
+            AllanKind::HadamardTotal => (n - 1) - 3 * mi + 1,
+            AllanKind::Theo1 if m % 2 == 0 && mi < n => n - mi,
+            AllanKind::TheoBr if m % 2 == 0 && mi < n && theo::bias_terms(n_phase).is_some() => {
+                n - mi
+            }
+            AllanKind::TheoH => match theo_h_part(n_phase, m) {
+                Some(TheoHPart::Allan) => n - 2 * mi,
+                Some(TheoHPart::Theo) => AllanKind::TheoBr.terms(n_phase, m) as i64,
+                None => 0,
+            },
+            AllanKind::Theo1 | AllanKind::TheoBr => 0,
+            AllanKind::TieRms | AllanKind::Mtie => n - mi,
         };
         t.max(0) as usize
     }
 
-    fn edf_kind(self) -> ci::EdfKind {
+    /// `τ / (m τ₀)`: 0.75 for Theo1 and TheoBR (and TheoH above its switch), 1 otherwise.
+    pub fn tau_per_factor(self, n_phase: usize, m: usize) -> f64 {
         match self {
+            AllanKind::Theo1 | AllanKind::TheoBr => 0.75,
+            AllanKind::TheoH if theo_h_part(n_phase, m) == Some(TheoHPart::Theo) => 0.75,
+            _ => 1.0,
+        }
+    }
+
+    fn edf_kind(self) -> ci::EdfKind {
+        match self.base() {
             AllanKind::Allan => ci::EdfKind {
                 d: 2,
                 overlapping: false,
@@ -163,7 +285,7 @@ impl AllanKind {
                 overlapping: false,
                 modified: false,
             },
-            AllanKind::OverlappingHadamard => ci::EdfKind {
+            _ => ci::EdfKind {
                 d: 3,
                 overlapping: true,
                 modified: false,
@@ -172,14 +294,58 @@ impl AllanKind {
     }
 }
 
-/// Whether the samples are rate (frequency) or phase (integrated rate).
+/// Which part of TheoH a factor belongs to.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum TheoHPart {
+    /// `τ = m τ₀ < 0.2 T`: the overlapping Allan deviation.
+    Allan,
+    /// `τ = 0.75 m τ₀ ≥ 0.2 T`, even `m`: TheoBR.
+    Theo,
+}
+
+/// TheoH's part for factor `m` (`None`: neither, e.g. `m τ₀ ≥ 0.2 T` but `0.75 m τ₀ < 0.2 T`).
+fn theo_h_part(n_phase: usize, m: usize) -> Option<TheoHPart> {
+    let switch = 0.2 * n_phase.saturating_sub(1) as f64;
+    if (m as f64) < switch {
+        (AllanKind::Overlapping.terms(n_phase, m) > 0).then_some(TheoHPart::Allan)
+    } else if 0.75 * m as f64 >= switch {
+        (AllanKind::TheoBr.terms(n_phase, m) > 0).then_some(TheoHPart::Theo)
+    } else {
+        None
+    }
+}
+
+/// What the samples are (see the module docs, "Data and units").
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
 #[serde(rename_all = "snake_case")]
 pub enum DataKind {
-    /// Rate / fractional frequency `y`.
+    /// A rate `y` in any unit (a gyro's angular rate in rad/s), one sample per `τ₀`.
     Rate,
-    /// Phase / angle `x` (`y_k = (x_{k+1} − x_k)/τ₀`).
+    /// Fractional frequency `y = (f − f₀)/f₀` (dimensionless), one sample per `τ₀`: the same
+    /// arithmetic as [`DataKind::Rate`], named for clocks and oscillators.
+    Frequency,
+    /// Phase `x`: time error in s, or angle in rad, one value per `τ₀`
+    /// (`y_k = (x_{k+1} − x_k)/τ₀`: `N + 1` phase points are `N` rate points).
     Phase,
+}
+
+impl DataKind {
+    /// `rate`, `frequency` or `phase`.
+    pub fn name(self) -> &'static str {
+        match self {
+            DataKind::Rate => "rate",
+            DataKind::Frequency => "frequency",
+            DataKind::Phase => "phase",
+        }
+    }
+
+    /// Phase points of `len` samples of this kind (rate and frequency: `len + 1`).
+    pub fn phase_points(self, len: usize) -> usize {
+        match self {
+            DataKind::Phase => len,
+            _ => len + 1,
+        }
+    }
 }
 
 /// The set of averaging times.
@@ -342,27 +508,58 @@ fn last_with_terms(kind: AllanKind, n_phase: usize, min_terms: usize) -> usize {
 /// factor below ~4000).
 pub const MAX_PER_DECADE: usize = 10_000;
 
-/// The averaging factors of `spec` for `n_phase` phase points.
-pub fn averaging_factors(
-    n_phase: usize,
-    kind: AllanKind,
-    spec: &TauSpec,
-    sample_rate_hz: f64,
-) -> Result<Vec<usize>, AllanError> {
+/// A requested averaging time the record cannot support, left out of the run.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct DroppedTau {
+    /// The `τ` asked for, s.
+    pub tau_s: f64,
+    /// Its averaging factor (0 when `τ` is below `τ₀` or not finite).
+    pub m: usize,
+    /// Why, in words (e.g. "m = 4 is outside 1..=3 for this record").
+    pub reason: String,
+}
+
+impl DroppedTau {
+    /// One line for a report: `τ = 4 s dropped: m = 4 is outside 1..=3 for this record`.
+    pub fn note(&self) -> String {
+        format!("tau = {} s dropped: {}", self.tau_s, self.reason)
+    }
+}
+
+/// A computed run: the points, and the requested `τ` that were left out.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct AllanRun {
+    /// One point per kept averaging factor, ascending.
+    pub points: Vec<AllanPoint>,
+    /// Requested `τ` the record cannot support (explicit lists only; generated sets stop at
+    /// the last supported `τ`).
+    pub dropped: Vec<DroppedTau>,
+}
+
+/// The generated sets' last factor (module docs of [`TauSpec`]).
+fn generated_max(kind: AllanKind, n_phase: usize) -> usize {
     let d = kind.order() as usize;
     let overlapping_max = (n_phase.saturating_sub(1)) / (2 * d);
-    let gen_max = match kind {
+    match kind {
         // Non-overlapping estimators: Stable32 also wants at least 4 terms.
         AllanKind::Allan | AllanKind::Hadamard => {
             last_with_terms(kind, n_phase, 4).min(overlapping_max)
         }
+        AllanKind::Total => n_phase.saturating_sub(1) / 2,
+        AllanKind::ModifiedTotal | AllanKind::TimeTotal => n_phase / 3,
+        AllanKind::HadamardTotal => n_phase.saturating_sub(1) / 3,
+        AllanKind::Theo1 | AllanKind::TheoBr | AllanKind::TheoH => n_phase.saturating_sub(1),
+        AllanKind::TieRms | AllanKind::Mtie => n_phase.saturating_sub(2),
         _ => overlapping_max,
-    };
-    let hard_max = last_with_terms(kind, n_phase, 1);
-    let mut ms: Vec<usize> = match spec {
+    }
+}
+
+/// The factors `1 ..= max` of a generated set (before the estimator's own filter).
+fn generated(spec: &TauSpec, max: usize) -> Result<Vec<usize>, AllanError> {
+    Ok(match spec {
         TauSpec::Octave => (0..64)
             .map(|k| 1usize << k)
-            .take_while(|m| *m <= gen_max)
+            .take_while(|m| *m <= max)
             .collect(),
         TauSpec::Decade => {
             let mut v = Vec::new();
@@ -370,7 +567,7 @@ pub fn averaging_factors(
             'outer: loop {
                 for f in [1, 2, 4] {
                     let m = f * dec;
-                    if m > gen_max {
+                    if m > max {
                         break 'outer;
                     }
                     v.push(m);
@@ -395,7 +592,7 @@ pub fn averaging_factors(
             let mut v: Vec<usize> = Vec::new();
             for k in 0.. {
                 let m = 10f64.powf(k as f64 / *per as f64).round() as usize;
-                if m > gen_max {
+                if m > max {
                     break;
                 }
                 // Many k round to the same small m: keep it once.
@@ -405,46 +602,132 @@ pub fn averaging_factors(
             }
             v
         }
-        TauSpec::All => (1..=gen_max).collect(),
-        TauSpec::Factors(f) => {
-            for &m in f {
-                if m == 0 || m > hard_max {
-                    return Err(AllanError::TauOutOfRange {
-                        tau_s: m as f64 / sample_rate_hz,
-                        m,
-                        max_m: hard_max,
-                    });
-                }
-            }
-            f.clone()
+        TauSpec::All => (1..=max).collect(),
+        TauSpec::Seconds(_) | TauSpec::Factors(_) => Vec::new(),
+    })
+}
+
+/// The averaging factors of `spec` for `n_phase` phase points, and the requested `τ` that were
+/// dropped (out of range for the record; odd factors of the Theo estimators).
+///
+/// Theo1 and TheoBR take even factors only and report `τ = 0.75 m τ₀`: a generated set's
+/// odd factors become the next even one, and an explicit `τ` in seconds maps to the even `m`
+/// nearest `τ/(0.75 τ₀)`. TheoH maps `τ < 0.2 T` to the OADEV factor `τ/τ₀` and longer `τ` to
+/// TheoBR's even factor.
+pub fn plan_factors(
+    n_phase: usize,
+    kind: AllanKind,
+    spec: &TauSpec,
+    sample_rate_hz: f64,
+) -> Result<(Vec<usize>, Vec<DroppedTau>), AllanError> {
+    let theo = matches!(kind, AllanKind::Theo1 | AllanKind::TheoBr);
+    let valid = |m: usize| kind.terms(n_phase, m) > 0;
+    let range_reason = |m: usize| {
+        let hard_max = (1..=n_phase).rev().find(|&m| valid(m)).unwrap_or(0);
+        if theo && m % 2 == 1 {
+            format!(
+                "{} takes even averaging factors only (m = {m})",
+                kind.name()
+            )
+        } else if kind == AllanKind::TheoBr && theo::bias_terms(n_phase).is_none() {
+            format!("theobr needs at least 90 phase points (got {n_phase})")
+        } else if kind == AllanKind::TheoH && m <= hard_max {
+            format!(
+                "m = {m} falls between theoh's OADEV part (m < {:.1}) and its TheoBR part (even m ≥ {:.1})",
+                0.2 * n_phase.saturating_sub(1) as f64,
+                0.2 * n_phase.saturating_sub(1) as f64 / 0.75
+            )
+        } else {
+            format!(
+                "m = {m} is outside 1..={hard_max} sample periods for {} on this record ({n_phase} phase points)",
+                kind.name()
+            )
         }
-        TauSpec::Seconds(t) => {
-            let mut v = Vec::with_capacity(t.len());
-            for &tau_s in t {
-                let mf = (tau_s * sample_rate_hz).round();
-                let m = if mf.is_finite() && mf >= 1.0 {
-                    mf as usize
+    };
+    let mut dropped = Vec::new();
+    let mut ms: Vec<usize> = match spec {
+        TauSpec::Factors(f) => f
+            .iter()
+            .filter_map(|&m| {
+                if valid(m) {
+                    Some(m)
                 } else {
-                    0
+                    dropped.push(DroppedTau {
+                        tau_s: m as f64 * kind.tau_per_factor(n_phase, m) / sample_rate_hz,
+                        m,
+                        reason: range_reason(m),
+                    });
+                    None
+                }
+            })
+            .collect(),
+        TauSpec::Seconds(t) => t
+            .iter()
+            .filter_map(|&tau_s| {
+                let samples = tau_s * sample_rate_hz;
+                let round = |v: f64| {
+                    if v.is_finite() && v >= 0.5 {
+                        v.round() as usize
+                    } else {
+                        0
+                    }
                 };
-                if m == 0 || m > hard_max {
-                    return Err(AllanError::TauOutOfRange {
+                let even = |v: f64| 2 * round(v / 2.0);
+                let switch = 0.2 * n_phase.saturating_sub(1) as f64;
+                let m = match kind {
+                    AllanKind::Theo1 | AllanKind::TheoBr => even(samples / 0.75),
+                    AllanKind::TheoH if samples >= switch => even(samples / 0.75),
+                    _ => round(samples),
+                };
+                if m > 0 && valid(m) {
+                    Some(m)
+                } else {
+                    dropped.push(DroppedTau {
                         tau_s,
                         m,
-                        max_m: hard_max,
+                        reason: if m == 0 {
+                            format!("it is below the sample period {} s", 1.0 / sample_rate_hz)
+                        } else {
+                            range_reason(m)
+                        },
                     });
+                    None
                 }
-                v.push(m);
+            })
+            .collect(),
+        _ => {
+            let max = generated_max(kind, n_phase);
+            let mut v = generated(spec, max)?;
+            if theo || kind == AllanKind::TheoH {
+                for m in &mut v {
+                    let theo_part = theo || theo_h_part(n_phase, *m) != Some(TheoHPart::Allan);
+                    if theo_part && *m % 2 == 1 {
+                        *m += 1;
+                    }
+                }
             }
+            v.retain(|&m| valid(m));
             v
         }
     };
     ms.sort_unstable();
     ms.dedup();
-    Ok(ms)
+    Ok((ms, dropped))
 }
 
-/// The general entry point: any [`DataKind`], any [`AllanOptions`].
+/// The averaging factors of `spec` for `n_phase` phase points (requested `τ` the record cannot
+/// support are left out; [`plan_factors`] names them).
+pub fn averaging_factors(
+    n_phase: usize,
+    kind: AllanKind,
+    spec: &TauSpec,
+    sample_rate_hz: f64,
+) -> Result<Vec<usize>, AllanError> {
+    plan_factors(n_phase, kind, spec, sample_rate_hz).map(|(ms, _)| ms)
+}
+
+/// The general entry point: any [`DataKind`], any [`AllanOptions`]. Requested `τ` the record
+/// cannot support are left out ([`compute_run`] names them).
 pub fn compute(
     data: &[f64],
     data_kind: DataKind,
@@ -462,13 +745,32 @@ pub fn compute(
     )
 }
 
+/// As [`compute`], with the requested `τ` that were dropped.
+pub fn compute_run(
+    data: &[f64],
+    data_kind: DataKind,
+    sample_rate_hz: f64,
+    opts: &AllanOptions,
+    progress: &dyn Progress,
+) -> Result<AllanRun, AllanError> {
+    compute_run_with_scratch(
+        data,
+        data_kind,
+        sample_rate_hz,
+        opts,
+        progress,
+        &mut Vec::new(),
+    )
+}
+
 /// As [`compute`], with the phase buffer (`N + 1` points for `N` rate samples, `N` for phase
 /// data) passed in. Repeated analyses of long
 /// records (channels of a log, a benchmark) reuse its memory instead of allocating and
 /// page-faulting 8 bytes per sample on every call. On return it holds the mean-free phase `z`
-/// (rate-samples) when the computation stored it: for phase data and for the modified
-/// estimator; the other estimators of rate data (and the noise identification) rebuild `z`
-/// piece by piece from the samples and leave the buffer as it was.
+/// (rate-samples) when the computation stored it: for phase data, for the modified estimator
+/// and for every estimator beyond the classic five; the other estimators of rate data (and the
+/// noise identification) rebuild `z` piece by piece from the samples and leave the buffer as
+/// it was.
 pub fn compute_with_scratch(
     data: &[f64],
     data_kind: DataKind,
@@ -477,6 +779,31 @@ pub fn compute_with_scratch(
     progress: &dyn Progress,
     scratch: &mut Vec<f64>,
 ) -> Result<Vec<AllanPoint>, AllanError> {
+    compute_run_with_scratch(data, data_kind, sample_rate_hz, opts, progress, scratch)
+        .map(|r| r.points)
+}
+
+/// Whether `kind` is one of the five classic estimators of the sweeps.
+fn classic(kind: AllanKind) -> bool {
+    matches!(
+        kind,
+        AllanKind::Allan
+            | AllanKind::Overlapping
+            | AllanKind::Modified
+            | AllanKind::Hadamard
+            | AllanKind::OverlappingHadamard
+    )
+}
+
+/// As [`compute_run`], with the phase buffer of [`compute_with_scratch`].
+pub fn compute_run_with_scratch(
+    data: &[f64],
+    data_kind: DataKind,
+    sample_rate_hz: f64,
+    opts: &AllanOptions,
+    progress: &dyn Progress,
+    scratch: &mut Vec<f64>,
+) -> Result<AllanRun, AllanError> {
     if !(sample_rate_hz.is_finite() && sample_rate_hz > 0.0) {
         return Err(AllanError::BadSampleRate { sample_rate_hz });
     }
@@ -485,7 +812,8 @@ pub fn compute_with_scratch(
             .position(|v| !v.is_finite())
             .map(|index| AllanError::NonFinite { index })
     };
-    if data_kind == DataKind::Phase {
+    let is_phase = data_kind == DataKind::Phase;
+    if is_phase {
         if let Some(e) = non_finite(data) {
             return Err(e);
         }
@@ -498,27 +826,25 @@ pub fn compute_with_scratch(
         }
     }
     let kind = opts.kind;
-    let needed_phase = 2 * kind.order() as usize - 1 + 1;
-    let n_phase = match data_kind {
-        DataKind::Rate => data.len() + 1,
-        DataKind::Phase => data.len(),
-    };
+    let needed_phase = min_phase_points(kind);
+    let n_phase = data_kind.phase_points(data.len());
     if n_phase < needed_phase {
-        let needed = match data_kind {
-            DataKind::Rate => needed_phase - 1,
-            DataKind::Phase => needed_phase,
+        let needed = if is_phase {
+            needed_phase
+        } else {
+            needed_phase - 1
         };
         return Err(AllanError::TooShort {
             len: data.len(),
             needed,
         });
     }
-    let ms = averaging_factors(n_phase, kind, &opts.taus, sample_rate_hz)?;
-    // Rate data: every estimator but the modified one, and the noise identification, rebuild
-    // the phase piece by piece from the samples; the modified variance and phase data read it
-    // stored in `scratch`.
-    let stored = kind == AllanKind::Modified || data_kind == DataKind::Phase;
-    let rate = (data_kind == DataKind::Rate).then(|| sweep::RatePhase::new(data));
+    let (ms, dropped) = plan_factors(n_phase, kind, &opts.taus, sample_rate_hz)?;
+    // Rate data: the classic estimators but the modified one, and the noise identification,
+    // rebuild the phase piece by piece from the samples; the modified variance, the other
+    // estimators and phase data read it stored in `scratch`.
+    let stored = kind == AllanKind::Modified || is_phase || !classic(kind);
+    let rate = (!is_phase).then(|| sweep::RatePhase::new(data));
     if let Some(r) = &rate {
         // A NaN or infinity anywhere makes the mean non-finite (no separate pass to check);
         // finite samples can too, when their sum overflows.
@@ -536,12 +862,57 @@ pub fn compute_with_scratch(
         Some(r) if !stored => sweep::Phase::Rate(r),
         _ => sweep::Phase::Stored(z),
     };
+    // What the mean-free phase lacks of the measured one, per sample (TIE and MTIE read it).
+    let offset = match &rate {
+        Some(r) => r.mean,
+        None => (data[n_phase - 1] - data[0]) / (n_phase - 1) as f64 * sample_rate_hz,
+    };
+    let points = if classic(kind) {
+        classic_points(
+            &phase,
+            n_phase,
+            data_kind,
+            sample_rate_hz,
+            opts,
+            &ms,
+            progress,
+        )
+    } else {
+        extended::points(z, offset, data_kind, sample_rate_hz, opts, &ms, progress)
+    };
+    Ok(AllanRun { points, dropped })
+}
+
+/// Fewest phase points for any `τ` of `kind`.
+fn min_phase_points(kind: AllanKind) -> usize {
+    match kind {
+        AllanKind::Theo1 => 3,
+        AllanKind::TheoBr | AllanKind::TheoH => 90,
+        AllanKind::TieRms | AllanKind::Mtie => 2,
+        AllanKind::Total => 3,
+        AllanKind::ModifiedTotal | AllanKind::TimeTotal => 3,
+        AllanKind::HadamardTotal => 4,
+        k => 2 * k.order() as usize,
+    }
+}
+
+/// The five classic estimators over the factors `ms` (the sweeps of module `sweep`).
+fn classic_points(
+    phase: &sweep::Phase<'_>,
+    n_phase: usize,
+    data_kind: DataKind,
+    sample_rate_hz: f64,
+    opts: &AllanOptions,
+    ms: &[usize],
+    progress: &dyn Progress,
+) -> Vec<AllanPoint> {
+    let kind = opts.kind;
     let total: u64 = ms.iter().map(|&m| kind.terms(n_phase, m) as u64).sum();
     progress.start(total, "allan deviation");
     // Overlapping estimators: all taus in one cache-blocked sweep (see `blocked_sums`).
     let blocked = match kind {
         AllanKind::Overlapping | AllanKind::OverlappingHadamard => {
-            Some(sweep::blocked_sums(&phase, kind, &ms, progress))
+            Some(sweep::blocked_sums(phase, kind, ms, progress))
         }
         _ => None,
     };
@@ -549,15 +920,15 @@ pub fn compute_with_scratch(
     // the previous τ's α (see `ci::identify_noise_run`).
     let alphas = opts
         .confidence
-        .map(|_| ci::identify_run(&phase, data_kind, kind, &ms));
+        .map(|_| ci::identify_run(phase, data_kind, kind, ms));
     let points = ms
         .par_iter()
         .enumerate()
         .with_max_len(1)
         .map(|(idx, &m)| {
             let n = kind.terms(n_phase, m);
-            let var = match &blocked {
-                Some(sums) => {
+            let var = match (&blocked, phase) {
+                (Some(sums), _) => {
                     let mf = m as f64;
                     let d = if kind == AllanKind::Overlapping {
                         2.0
@@ -567,7 +938,7 @@ pub fn compute_with_scratch(
                     sums[idx] / (d * mf * mf * n as f64)
                 }
                 // Non-overlapping estimators of rate data: the decimated phase alone.
-                None if !stored => {
+                (None, sweep::Phase::Rate(_)) => {
                     let x = phase.every(m, n + kind.order() as usize);
                     let mf = m as f64;
                     match kind {
@@ -575,7 +946,7 @@ pub fn compute_with_scratch(
                         _ => hadamard_sum(|k| x[k], n) / (6.0 * mf * mf * n as f64),
                     }
                 }
-                None => variance(z, kind, m, n),
+                (None, sweep::Phase::Stored(z)) => variance(z, kind, m, n),
             };
             let dev = var.max(0.0).sqrt();
             let mut p = AllanPoint {
@@ -605,7 +976,7 @@ pub fn compute_with_scratch(
         })
         .collect();
     progress.finish();
-    Ok(points)
+    points
 }
 
 /// `Σ_{k<n} (x_{k+2} − 2x_{k+1} + x_k)²` of the decimated phase `x_k = z_{km}` (compensated),
@@ -646,6 +1017,7 @@ pub(crate) fn variance(z: &[f64], kind: AllanKind, m: usize, n: usize) -> f64 {
         AllanKind::Allan => allan_sum(|k| z[k * m], n) / (2.0 * mf * mf * n as f64),
         AllanKind::Hadamard => hadamard_sum(|k| z[k * m], n) / (6.0 * mf * mf * n as f64),
         AllanKind::Modified => sum_sq_modified(z, m, n) / (2.0 * mf.powi(4) * n as f64),
+        other => unreachable!("{other:?} is not a classic estimator"),
     }
 }
 
