@@ -110,7 +110,8 @@ plan = {
                  "tierms", "mtie"],
     "gyro": ["tdev", "totdev", "mtotdev", "htotdev", "theo1", "tierms", "mtie"],
 }
-for name, ests in plan.items():
+import sys as _sys
+for name, ests in ([] if "--mp-only" in _sys.argv else plan.items()):
     data, rate, kind = records[name]
     n_phase = len(data) + (1 if kind == "freq" else 0)
     n_freq = n_phase - 1
@@ -150,5 +151,64 @@ for name, ests in plan.items():
             tb, ratio = theobr(data, rate, kind, theo_ms, n_phase)
             emit(name, est, avar_ms + theo_ms, list(d) + tb)
 
-with open(os.path.join(HERE, "allan_more_golden.json"), "w") as fh:
+def add_mp_references(out):
+    """TIE rms and MTIE at the largest factors rest on a few differences of the integrated
+    phase, where allantools' plain cumsum loses digits: every TIE/MTIE row also gets a 50-digit
+    mpmath value (`mp_deviation`) from the same float64 inputs."""
+    import mpmath as mp
+    mp.mp.dps = 50
+    for row in out["results"]:
+        if row["estimator"] not in ("tierms", "mtie"):
+            continue
+        data, rate, kind = records[row["record"]]
+        v = [mp.mpf(float(d)) for d in data]
+        if kind == "freq":
+            mean = sum(v) / len(v)
+            x = [mp.mpf(0)]
+            for d in v:
+                x.append(x[-1] + (d - mean) / rate)
+        else:
+            x = v
+        vals = []
+        for m in row["m"]:
+            n = len(x) - m
+            if row["estimator"] == "tierms":
+                vals.append(float(mp.sqrt(sum((x[i + m] - x[i]) ** 2 for i in range(n)) / n)))
+            else:
+                vals.append(float(max(max(x[i:i + m + 1]) - min(x[i:i + m + 1])
+                                      for i in range(n)) if m < 64 else mtie_mp(x, m)))
+        row["mp_deviation"] = vals
+        worst = max(abs(a / b - 1.0) for a, b in zip(row["deviation"], vals))
+        print(f"{row['record']:10s} {row['estimator']:8s} allantools vs mpmath {worst:.2e}")
+
+
+def mtie_mp(x, m):
+    # Sliding extrema with deques (exact comparisons of the mp values).
+    from collections import deque
+    qmax, qmin, best = deque(), deque(), None
+    for k, v in enumerate(x):
+        while qmax and x[qmax[-1]] <= v:
+            qmax.pop()
+        qmax.append(k)
+        while qmin and x[qmin[-1]] >= v:
+            qmin.pop()
+        qmin.append(k)
+        if qmax[0] <= k - m - 1:
+            qmax.popleft()
+        if qmin[0] <= k - m - 1:
+            qmin.popleft()
+        if k >= m:
+            d = x[qmax[0]] - x[qmin[0]]
+            best = d if best is None or d > best else best
+    return best
+
+
+import sys
+path = os.path.join(HERE, "allan_more_golden.json")
+if "--mp-only" in sys.argv:
+    # Add the mpmath references to an existing golden without rerunning allantools.
+    with open(path) as fh:
+        out = json.load(fh)
+add_mp_references(out)
+with open(path, "w") as fh:
     json.dump(out, fh)

@@ -109,6 +109,49 @@ impl Term {
         }
     }
 
+    /// The customary symbol: `Q`, `N`, `B`, `K`, `R`.
+    pub fn symbol(self) -> &'static str {
+        match self {
+            Term::Quantization => "Q",
+            Term::AngleRandomWalk => "N",
+            Term::BiasInstability => "B",
+            Term::RateRandomWalk => "K",
+            Term::RateRamp => "R",
+        }
+    }
+
+    /// The datasheet unit of [`Term::display_value`].
+    pub fn display_unit(self) -> &'static str {
+        match self {
+            Term::Quantization => "µrad",
+            Term::AngleRandomWalk => "°/√h",
+            Term::BiasInstability => "°/h",
+            Term::RateRandomWalk => "°/h/√h",
+            Term::RateRamp => "°/h²",
+        }
+    }
+
+    /// An SI value of this term (rad-based, see [`Term`]) in its datasheet unit.
+    pub fn display_value(self, si: f64) -> f64 {
+        match self {
+            Term::Quantization => si * 1e6,
+            Term::AngleRandomWalk => convert::rad_rt_s_to_deg_rt_h(si),
+            Term::BiasInstability => convert::rad_s_to_deg_h(si),
+            Term::RateRandomWalk => convert::rad_s_rt_s_to_deg_h_rt_h(si),
+            Term::RateRamp => convert::rad_s2_to_deg_h2(si),
+        }
+    }
+
+    /// `value ± uncertainty unit` in datasheet units.
+    fn describe_si(self, value: f64, uncertainty: f64) -> String {
+        format!(
+            "{:.4} ± {:.4} {}",
+            self.display_value(value),
+            self.display_value(uncertainty),
+            self.display_unit()
+        )
+    }
+
     /// The `τ` at which the term's line equals its coefficient (slope-line reading).
     pub fn reading_tau_s(self) -> Option<f64> {
         match self {
@@ -165,6 +208,17 @@ impl Ieee952Terms {
         *slot = Some(e);
     }
 
+    /// The estimate of `term`, if present.
+    pub fn get(&self, term: Term) -> Option<TermEstimate> {
+        match term {
+            Term::Quantization => self.quantization,
+            Term::AngleRandomWalk => self.angle_random_walk,
+            Term::BiasInstability => self.bias_instability,
+            Term::RateRandomWalk => self.rate_random_walk,
+            Term::RateRamp => self.rate_ramp,
+        }
+    }
+
     fn empty() -> Self {
         Self {
             quantization: None,
@@ -211,12 +265,40 @@ pub struct Ieee952Display {
 
 /// Usable points: positive deviation and `τ`.
 fn usable(points: &[AllanPoint]) -> Vec<&AllanPoint> {
+    let v = finite_points(points);
+    let skip = bandwidth_limited(&v);
+    v[skip..].to_vec()
+}
+
+/// Points with a positive, finite deviation and `τ`, by `τ`.
+fn finite_points(points: &[AllanPoint]) -> Vec<&AllanPoint> {
     let mut v: Vec<&AllanPoint> = points
         .iter()
         .filter(|p| p.deviation > 0.0 && p.tau_s > 0.0 && p.deviation.is_finite())
         .collect();
     v.sort_by(|a, b| a.tau_s.total_cmp(&b.tau_s));
     v
+}
+
+/// Steepest slope that still counts as "flatter than white noise" at the short-`τ` end.
+const FLAT_SLOPE: f64 = -0.5 + SLOPE_BAND;
+
+/// How many leading points are shaped by the sensor's bandwidth rather than by the five
+/// terms: a low-pass filter (a MEMS gyro's internal filter, an autopilot's) makes the curve
+/// flat or rising at `τ` shorter than its time constant before it falls at −½, a shape no sum
+/// of the five terms has. The leading points before the curve first falls at `−½ + 0.15` or
+/// steeper over two successive intervals (within its first half) are left out; a curve that
+/// never does (bias instability from the start) keeps them all.
+fn bandwidth_limited(v: &[&AllanPoint]) -> usize {
+    let slope =
+        |i: usize| (v[i + 1].deviation / v[i].deviation).ln() / (v[i + 1].tau_s / v[i].tau_s).ln();
+    if v.len() < 4 {
+        return 0;
+    }
+    // The curve has settled where two successive slopes are at least that steep.
+    (0..v.len() / 2)
+        .find(|&i| slope(i) <= FLAT_SLOPE && slope(i + 1) <= FLAT_SLOPE)
+        .unwrap_or(0)
 }
 
 /// Relative 1-σ uncertainty of a deviation: half the log width of its interval, or `1/√(2·edf)`,
@@ -258,61 +340,161 @@ pub fn slope_readings(points: &[AllanPoint]) -> Result<Ieee952Terms, Ieee952Erro
     let mut out = Ieee952Terms::empty();
     for term in Term::ALL {
         let s = term.adev_slope();
-        let idx: Vec<usize> = (0..k).filter(|&i| (slopes[i] - s).abs() <= 0.15).collect();
+        let idx: Vec<usize> = (0..k)
+            .filter(|&i| (slopes[i] - s).abs() <= SLOPE_BAND)
+            .collect();
         if term == Term::BiasInstability {
-            // Flat minimum: the smallest deviation, if it is an interior minimum.
-            let (imin, _) = ls
-                .iter()
-                .enumerate()
-                .min_by(|a, b| a.1.total_cmp(b.1))
-                .expect("non-empty");
-            if imin == 0 || imin == k - 1 {
-                continue;
-            }
-            let p = pts[imin];
-            out.set(TermEstimate {
-                term,
-                value: p.deviation / BIAS_INSTABILITY_FACTOR,
-                uncertainty: p.deviation / BIAS_INSTABILITY_FACTOR * rel_sigma(p),
-                tau_min_s: p.tau_s,
-                tau_max_s: p.tau_s,
-                points: 1,
-            });
             continue;
         }
         if idx.is_empty() {
             continue;
         }
-        let (mut sw, mut swy) = (0.0, 0.0);
-        for &i in &idx {
-            let w = 1.0 / rel_sigma(pts[i]).powi(2);
-            sw += w;
-            swy += w * (ls[i] - s * lt[i]);
-        }
-        let ln_c = swy / sw;
+        // The line through ln σ − s ln τ: a weighted mean, each point's uncertainty widened
+        // by the model error the scatter shows (extra variance until χ²/dof = 1), so that a
+        // curve that is not quite a −½ line is not read off its shortest-τ points alone.
+        let r: Vec<f64> = idx.iter().map(|&i| ls[i] - s * lt[i]).collect();
+        let u: Vec<f64> = idx.iter().map(|&i| rel_sigma(pts[i])).collect();
+        let extra = extra_variance(&u, idx.len().saturating_sub(1), |w| {
+            let mean = weighted_mean(&r, w);
+            r.iter().map(|v| v - mean).collect()
+        });
+        let w: Vec<f64> = u.iter().map(|u| 1.0 / (u * u + extra)).collect();
+        let ln_c = weighted_mean(&r, &w);
+        let sw: f64 = w.iter().sum();
+        // The points' own slopes differ from the line's (RMS difference), which moves the
+        // reading by that much per unit of ln τ between the points and the reading τ.
         let tau_read = term.reading_tau_s().expect("line terms have a reading tau");
+        let mean_lt = idx.iter().map(|&i| lt[i]).sum::<f64>() / idx.len() as f64;
+        let slope_rms =
+            (idx.iter().map(|&i| (slopes[i] - s).powi(2)).sum::<f64>() / idx.len() as f64).sqrt();
+        let systematic = slope_rms * (tau_read.ln() - mean_lt).abs();
+        let statistical = (1.0 / sw).sqrt();
         let value = (ln_c + s * tau_read.ln()).exp();
         out.set(TermEstimate {
             term,
             value,
-            uncertainty: value / sw.sqrt(),
+            uncertainty: value * statistical.hypot(systematic),
             tau_min_s: pts[idx[0]].tau_s,
             tau_max_s: pts[*idx.last().expect("non-empty")].tau_s,
             points: idx.len(),
         });
     }
+    // Bias instability: the flat minimum, if it is an interior minimum. The reading
+    // σ_min/0.664 is an upper bound: the other terms' lines add to the curve there too, and
+    // how much they add (from the lines just read) is part of its uncertainty.
+    let (imin, _) = ls
+        .iter()
+        .enumerate()
+        .min_by(|a, b| a.1.total_cmp(b.1))
+        .expect("non-empty");
+    if imin != 0 && imin != k - 1 {
+        let p = pts[imin];
+        let value = p.deviation / BIAS_INSTABILITY_FACTOR;
+        let others: f64 = Term::ALL
+            .iter()
+            .filter_map(|&t| out.get(t).map(|e| e.value * e.value * t.basis(p.tau_s)))
+            .sum();
+        let corrected =
+            (p.deviation * p.deviation - others).max(0.0).sqrt() / BIAS_INSTABILITY_FACTOR;
+        out.set(TermEstimate {
+            term: Term::BiasInstability,
+            value,
+            uncertainty: (value * rel_sigma(p)).hypot(value - corrected),
+            tau_min_s: p.tau_s,
+            tau_max_s: p.tau_s,
+            points: 1,
+        });
+    }
     Ok(out)
+}
+
+/// `Σ w v / Σ w`.
+fn weighted_mean(v: &[f64], w: &[f64]) -> f64 {
+    v.iter().zip(w).map(|(v, w)| v * w).sum::<f64>() / w.iter().sum::<f64>()
+}
+
+/// The extra variance `s²` that, added to every point's variance `u_i²`, makes the weighted
+/// residuals' `χ²/dof` one (0 when it is already at most one): the model error the scatter
+/// shows. `residuals(w)` refits with weights `w` and returns the residuals.
+fn extra_variance(u: &[f64], dof: usize, residuals: impl Fn(&[f64]) -> Vec<f64>) -> f64 {
+    if dof == 0 {
+        return 0.0;
+    }
+    let chi2 = |s2: f64| {
+        let w: Vec<f64> = u.iter().map(|u| 1.0 / (u * u + s2)).collect();
+        let r = residuals(&w);
+        r.iter().zip(&w).map(|(r, w)| r * r * w).sum::<f64>() / dof as f64
+    };
+    if chi2(0.0) <= 1.0 {
+        return 0.0;
+    }
+    // χ²(s²) falls with s²: bracket, then bisect in log s².
+    let mut hi = u.iter().map(|u| u * u).fold(1e-30f64, f64::max);
+    while chi2(hi) > 1.0 && hi < 1e6 {
+        hi *= 4.0;
+    }
+    let mut lo = hi / 4.0;
+    while chi2(lo) < 1.0 && lo > 1e-30 {
+        lo /= 4.0;
+    }
+    for _ in 0..60 {
+        let mid = (lo * hi).sqrt();
+        if chi2(mid) > 1.0 {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    hi
+}
+
+/// Local slopes within this of a term's slope count as that term's line.
+const SLOPE_BAND: f64 = 0.15;
+
+/// How far the fitted curve may lie from a measured point over the `τ` range a term rests on:
+/// `max(FIT_TOLERANCE_FLOOR, 2·u)` relative, `u` the point's relative 1-σ uncertainty.
+pub const FIT_TOLERANCE_FLOOR: f64 = 0.05;
+
+/// How well the fitted curve describes the measured deviation where one term rests.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct TermFitCheck {
+    /// Which term.
+    pub term: Term,
+    /// The `τ` range the term rests on (where it is the largest term of the model), s.
+    pub tau_min_s: f64,
+    /// Its upper end, s.
+    pub tau_max_s: f64,
+    /// Largest `|model/measured − 1|` of the deviation over that range.
+    pub worst_relative_misfit: f64,
+    /// At which `τ`, s.
+    pub worst_tau_s: f64,
+    /// The tolerance there, `max(5 %, 2·u)`.
+    pub tolerance: f64,
+    /// Whether every point of the range is within its tolerance.
+    pub within: bool,
 }
 
 /// The fitted model: terms, plus the fit's quality.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct Ieee952Fit {
-    /// Fitted terms (a term the NNLS put to zero is `None`).
+    /// Fitted terms (a term the fit put to zero is `None`). Uncertainties include the model
+    /// misfit: the covariance is scaled by the reduced χ² when it exceeds 1.
     pub terms: Ieee952Terms,
-    /// Weighted sum of squared residuals divided by the degrees of freedom.
+    /// Weighted sum of squared residuals divided by the degrees of freedom, with the points'
+    /// own uncertainties (≫ 1: the five-term model does not describe the curve that well).
     pub reduced_chi2: f64,
+    /// The relative model error added in quadrature to every point's uncertainty to bring that
+    /// χ²/dof to one before the final fit (0 when it already was).
+    pub model_error: f64,
     /// Points used.
     pub points: usize,
+    /// Terms held at their ceiling, the measured curve (a term alone can never exceed the
+    /// deviation: `B ≤ σ_min/0.664`, and so on).
+    pub at_ceiling: Vec<Term>,
+    /// Per fitted term, how well the curve describes the data where the term rests.
+    pub checks: Vec<TermFitCheck>,
+    /// Whether every check is within its tolerance.
+    pub fits: bool,
 }
 
 impl Ieee952Fit {
@@ -333,7 +515,126 @@ impl Ieee952Fit {
     }
 }
 
-/// Weighted NNLS fit of the five-term model (module docs).
+/// The largest coefficient `term²` the measured curve allows: a sum of positive terms is never
+/// below one of them. For `B` the measured minimum itself (`B ≤ σ_min/0.664`); for `K` and
+/// `R`, set by the few long-`τ` averages, each point's upper 1-σ bound. `Q` and `N` have none:
+/// their ceilings would come from the shortest `τ`, where a sensor's bandwidth lowers the curve
+/// below the model.
+fn ceiling(term: Term, pts: &[&AllanPoint]) -> f64 {
+    match term {
+        Term::Quantization | Term::AngleRandomWalk => f64::INFINITY,
+        _ => pts
+            .iter()
+            .map(|p| {
+                let high = if term == Term::BiasInstability {
+                    p.deviation
+                } else {
+                    p.ci_high
+                        .unwrap_or(p.deviation * (1.0 + rel_sigma(p)))
+                        .max(p.deviation)
+                };
+                high * high / term.basis(p.tau_s)
+            })
+            .fold(f64::INFINITY, f64::min),
+    }
+}
+
+/// One solution of the bounded least squares.
+#[derive(Clone)]
+struct BoundedFit {
+    rss: f64,
+    coef: [f64; 5],
+    /// Per coefficient: free (0), zero (1) or at its ceiling (2).
+    state: [u8; 5],
+    /// Variances of the free coefficients (0 for the others).
+    var: Vec<f64>,
+    free: usize,
+}
+
+impl BoundedFit {
+    fn model_var(&self, tau_s: f64) -> f64 {
+        (0..5)
+            .map(|j| self.coef[j] * Term::ALL[j].basis(tau_s))
+            .sum()
+    }
+}
+
+/// The weighted fit with relative deviation uncertainties `u` and coefficient ceilings,
+/// solved exactly over the 3⁵ cases of which coefficients are free, zero or at the ceiling.
+fn bounded_fit(pts: &[&AllanPoint], u: &[f64], ceiling: &[f64; 5]) -> Option<BoundedFit> {
+    let k = pts.len();
+    // Rows scaled by sqrt(weight): residual_i = (AVAR_i − model_i)·sqrt(w_i), with
+    // w_i = 1/(AVAR_i·2·u_i)² since the relative uncertainty of AVAR is twice that of ADEV.
+    let y: Vec<f64> = u.iter().map(|u| 1.0 / (2.0 * u)).collect(); // AVAR_i·√w_i
+    let a: Vec<[f64; 5]> = pts
+        .iter()
+        .zip(&y)
+        .map(|(p, yi)| {
+            let avar = p.deviation * p.deviation;
+            core::array::from_fn(|j| Term::ALL[j].basis(p.tau_s) / avar * yi)
+        })
+        .collect();
+    let mut best: Option<BoundedFit> = None;
+    for code in 0..243u32 {
+        let state: [u8; 5] = core::array::from_fn(|j| ((code / 3u32.pow(j as u32)) % 3) as u8);
+        let free: Vec<usize> = (0..5).filter(|&j| state[j] == 0).collect();
+        if free.len() > k
+            || state.iter().all(|&s| s == 1)
+            || (0..5).any(|j| state[j] == 2 && !ceiling[j].is_finite())
+        {
+            continue;
+        }
+        let fixed: [f64; 5] =
+            core::array::from_fn(|j| if state[j] == 2 { ceiling[j] } else { 0.0 });
+        let rhs: Vec<f64> = (0..k)
+            .map(|i| y[i] - (0..5).map(|j| a[i][j] * fixed[j]).sum::<f64>())
+            .collect();
+        let (coef_free, var) = if free.is_empty() {
+            (Vec::new(), Vec::new())
+        } else {
+            match lstsq(&a, &rhs, &free) {
+                Some(v) => v,
+                None => continue,
+            }
+        };
+        let mut coef = fixed;
+        let mut feasible = true;
+        for (c, &j) in coef_free.iter().zip(&free) {
+            // A hair of tolerance: a free coefficient that lands on its bound is that case.
+            if *c < 0.0 || *c > ceiling[j] * (1.0 + 1e-12) {
+                feasible = false;
+            }
+            coef[j] = *c;
+        }
+        if !feasible {
+            continue;
+        }
+        let rss: f64 = (0..k)
+            .map(|i| (y[i] - (0..5).map(|j| a[i][j] * coef[j]).sum::<f64>()).powi(2))
+            .sum();
+        let mut var5 = vec![0.0; 5];
+        for (v, &j) in var.iter().zip(&free) {
+            var5[j] = *v;
+        }
+        if best.as_ref().is_none_or(|b| rss < b.rss * (1.0 - 1e-12)) {
+            best = Some(BoundedFit {
+                rss,
+                coef,
+                state,
+                var: var5,
+                free: free.len(),
+            });
+        }
+    }
+    best
+}
+
+/// Weighted least squares of the five-term model with bounds (module docs).
+///
+/// Each coefficient `c_j = term²` is bounded by `0 ≤ c_j ≤ min_i AVAR_i / basis_j(τ_i)`: a sum
+/// of positive terms is never below any one of them, so no term may rise above the measured
+/// curve (for `B`: `B ≤ σ_min/0.664`). The bounded problem is solved exactly by enumerating
+/// which coefficients are free, zero or at their ceiling (3⁵ cases, each a small QR).
 pub fn fit(points: &[AllanPoint]) -> Result<Ieee952Fit, Ieee952Error> {
     let pts = usable(points);
     if pts.len() < 2 {
@@ -343,85 +644,297 @@ pub fn fit(points: &[AllanPoint]) -> Result<Ieee952Fit, Ieee952Error> {
         });
     }
     let k = pts.len();
-    // Rows scaled by sqrt(weight): residual_i = (AVAR_i − model_i)·sqrt(w_i), with
-    // w_i = 1/(AVAR_i·2·relσ_i)² since relσ of AVAR is twice that of ADEV.
-    let y: Vec<f64> = pts.iter().map(|p| 1.0 / (2.0 * rel_sigma(p))).collect(); // AVAR_i·√w_i
-    let a: Vec<[f64; 5]> = pts
-        .iter()
-        .zip(&y)
-        .map(|(p, yi)| {
-            let avar = p.deviation * p.deviation;
-            let mut row = [0.0; 5];
-            for (j, t) in Term::ALL.iter().enumerate() {
-                row[j] = t.basis(p.tau_s) / avar * yi;
-            }
-            row
-        })
-        .collect();
-    // Exact NNLS over all supports.
-    let mut best: Option<(f64, u32, Vec<f64>, Vec<f64>)> = None;
-    for mask in 1u32..32 {
-        let cols: Vec<usize> = (0..5).filter(|j| mask & (1 << j) != 0).collect();
-        if cols.len() > k {
-            continue;
+    let ceiling: [f64; 5] = core::array::from_fn(|j| ceiling(Term::ALL[j], &pts));
+    let u0: Vec<f64> = pts.iter().map(|p| rel_sigma(p)).collect();
+    let solve = |u: &[f64]| bounded_fit(&pts, u, &ceiling);
+    // χ² of the points' own uncertainties (the misfit measure reported), then the model error
+    // that brings it to one, added to every point's uncertainty before the final fit: the
+    // coefficients' uncertainties then include the misfit, and a curve the model cannot follow
+    // is not fitted to its most precise (shortest-τ) points alone.
+    let first = solve(&u0).ok_or(Ieee952Error::TooFewPoints { got: k, needed: 2 })?;
+    let dof_of = |f: &BoundedFit| (k as f64 - f.free as f64).max(1.0);
+    let reduced_chi2 = first.rss / dof_of(&first);
+    let extra = extra_variance(&u0, k.saturating_sub(first.free), |w| {
+        let u: Vec<f64> = w.iter().map(|w| 1.0 / w.sqrt()).collect();
+        match solve(&u) {
+            Some(f) => pts
+                .iter()
+                .map(|p| (f.model_var(p.tau_s) / (p.deviation * p.deviation) - 1.0) / 2.0)
+                .collect(),
+            None => vec![0.0; k],
         }
-        let Some((coef, var)) = lstsq(&a, &y, &cols) else {
-            continue;
-        };
-        if coef.iter().any(|c| *c < 0.0) {
-            continue;
-        }
-        let rss: f64 = (0..k)
-            .map(|i| {
-                let m: f64 = cols.iter().zip(&coef).map(|(&j, c)| a[i][j] * c).sum();
-                (y[i] - m).powi(2)
-            })
-            .sum();
-        if best.as_ref().is_none_or(|b| rss < b.0 * (1.0 - 1e-12)) {
-            best = Some((rss, mask, coef, var));
-        }
-    }
-    let (rss, mask, coef, var) = best.ok_or(Ieee952Error::TooFewPoints { got: k, needed: 2 })?;
-    let cols: Vec<usize> = (0..5).filter(|j| mask & (1 << j) != 0).collect();
+    });
+    let u: Vec<f64> = u0.iter().map(|u| (u * u + extra).sqrt()).collect();
+    let fitted = solve(&u).unwrap_or(first);
+    let BoundedFit {
+        rss,
+        coef,
+        state,
+        var,
+        ..
+    } = fitted.clone();
+    let misfit_scale = (rss / dof_of(&fitted)).max(1.0);
+    let model_var = |tau: f64| -> f64 {
+        (0..5)
+            .map(|j| coef[j] * Term::ALL[j].basis(tau))
+            .sum::<f64>()
+    };
     let mut terms = Ieee952Terms::empty();
-    for (ci, &j) in cols.iter().enumerate() {
-        let c = coef[ci];
+    let mut at_ceiling = Vec::new();
+    let mut checks = Vec::new();
+    let p_min = pts
+        .iter()
+        .min_by(|a, b| a.deviation.total_cmp(&b.deviation))
+        .expect("non-empty");
+    for j in 0..5 {
+        let c = coef[j];
         if c <= 0.0 {
             continue;
         }
         let term = Term::ALL[j];
         let value = c.sqrt();
         // Range where this term is the largest contribution.
-        let dominated: Vec<f64> = pts
+        let dominated: Vec<&&AllanPoint> = pts
             .iter()
             .filter(|p| {
                 let own = c * term.basis(p.tau_s);
-                cols.iter()
-                    .zip(&coef)
-                    .all(|(&jj, cc)| cc * Term::ALL[jj].basis(p.tau_s) <= own)
+                (0..5).all(|jj| coef[jj] * Term::ALL[jj].basis(p.tau_s) <= own)
             })
-            .map(|p| p.tau_s)
             .collect();
+        let uncertainty = if state[j] == 2 {
+            // At its ceiling: as uncertain as the point that sets it.
+            let binding = pts
+                .iter()
+                .min_by(|a, b| {
+                    let r = |p: &AllanPoint| p.deviation * p.deviation / term.basis(p.tau_s);
+                    r(a).total_cmp(&r(b))
+                })
+                .unwrap_or(p_min);
+            at_ceiling.push(term);
+            value * rel_sigma(binding)
+        } else {
+            (var[j] * misfit_scale).sqrt() / (2.0 * value)
+        };
         let (lo, hi) = dominated
             .iter()
-            .fold((f64::INFINITY, 0.0f64), |(lo, hi), t| {
-                (lo.min(*t), hi.max(*t))
+            .fold((f64::INFINITY, 0.0f64), |(lo, hi), p| {
+                (lo.min(p.tau_s), hi.max(p.tau_s))
             });
         terms.set(TermEstimate {
             term,
             value,
-            uncertainty: var[ci].sqrt() / (2.0 * value),
+            uncertainty,
             tau_min_s: if dominated.is_empty() { f64::NAN } else { lo },
             tau_max_s: if dominated.is_empty() { f64::NAN } else { hi },
             points: dominated.len(),
         });
+        if let Some(check) = dominated
+            .iter()
+            .map(|p| {
+                let misfit = (model_var(p.tau_s).sqrt() / p.deviation - 1.0).abs();
+                let tolerance = FIT_TOLERANCE_FLOOR.max(2.0 * rel_sigma(p));
+                (misfit, p.tau_s, tolerance)
+            })
+            .max_by(|a, b| (a.0 / a.2).total_cmp(&(b.0 / b.2)))
+        {
+            let within = dominated.iter().all(|p| {
+                (model_var(p.tau_s).sqrt() / p.deviation - 1.0).abs()
+                    <= FIT_TOLERANCE_FLOOR.max(2.0 * rel_sigma(p))
+            });
+            checks.push(TermFitCheck {
+                term,
+                tau_min_s: lo,
+                tau_max_s: hi,
+                worst_relative_misfit: check.0,
+                worst_tau_s: check.1,
+                tolerance: check.2,
+                within,
+            });
+        }
     }
-    let dof = (k as f64 - cols.len() as f64).max(1.0);
+    let fits = checks.iter().all(|c| c.within);
     Ok(Ieee952Fit {
         terms,
-        reduced_chi2: rss / dof,
+        reduced_chi2,
+        model_error: extra.sqrt(),
         points: k,
+        at_ceiling,
+        checks,
+        fits,
     })
+}
+
+/// A term as read off the slope lines and as fitted, side by side.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct TermComparison {
+    /// Which term.
+    pub term: Term,
+    /// The slope-line reading (SI), if any.
+    pub slope: Option<TermEstimate>,
+    /// The fitted value (SI), if any.
+    pub fit: Option<TermEstimate>,
+    /// `|slope − fit| / √(u_slope² + u_fit²)` when both exist.
+    pub z: Option<f64>,
+    /// Whether they agree within 2 combined standard uncertainties (`None`: one is absent).
+    pub agree: Option<bool>,
+}
+
+/// Both readings of the terms, their comparison and a plain verdict.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Ieee952Analysis {
+    /// The slope-line readings (absent when fewer than 3 usable points).
+    pub slope_readings: Option<Ieee952Terms>,
+    /// The fit (absent when fewer than 2 usable points).
+    pub fit: Option<Ieee952Fit>,
+    /// Per term present in either reading.
+    pub comparison: Vec<TermComparison>,
+    /// Plain-language findings: what is absent and why, disagreements, misfit.
+    pub notes: Vec<String>,
+}
+
+/// Readings farther apart than this many combined standard uncertainties disagree.
+pub const AGREEMENT_SIGMAS: f64 = 2.0;
+
+/// Slope readings, the fit and their comparison; too few points give absent readings with a
+/// note, never an error.
+pub fn analyse(points: &[AllanPoint]) -> Ieee952Analysis {
+    let mut notes = Vec::new();
+    let slope = match slope_readings(points) {
+        Ok(s) => Some(s),
+        Err(e) => {
+            notes.push(format!("no slope-line readings: {e}"));
+            None
+        }
+    };
+    let fit = match fit(points) {
+        Ok(f) => Some(f),
+        Err(e) => {
+            notes.push(format!("no fit of the five-term model: {e}"));
+            None
+        }
+    };
+    let get = |t: &Option<Ieee952Terms>, term: Term| t.as_ref().and_then(|t| t.get(term));
+    let fit_terms = fit.as_ref().map(|f| f.terms.clone());
+    let mut comparison = Vec::new();
+    for term in Term::ALL {
+        let (s, f) = (get(&slope, term), get(&fit_terms, term));
+        if s.is_none() && f.is_none() {
+            continue;
+        }
+        let z = s.zip(f).map(|(s, f)| {
+            let u = s.uncertainty.hypot(f.uncertainty);
+            if u > 0.0 {
+                (s.value - f.value).abs() / u
+            } else if s.value == f.value {
+                0.0
+            } else {
+                f64::INFINITY
+            }
+        });
+        let agree = z.map(|z| z <= AGREEMENT_SIGMAS);
+        if agree == Some(false) {
+            let (s, f) = (s.expect("both"), f.expect("both"));
+            notes.push(format!(
+                "{}: the slope-line reading {} and the fit {} disagree ({:.1} combined standard uncertainties apart)",
+                term.symbol(),
+                term.describe_si(s.value, s.uncertainty),
+                term.describe_si(f.value, f.uncertainty),
+                z.unwrap_or(f64::INFINITY)
+            ));
+        }
+        comparison.push(TermComparison {
+            term,
+            slope: s,
+            fit: f,
+            z,
+            agree,
+        });
+    }
+    if let Some(f) = &fit {
+        for c in f.checks.iter().filter(|c| !c.within) {
+            notes.push(format!(
+                "the five-term model does not fit where {} rests (τ = {:.3e} … {:.3e} s): {:.1} % off the measured deviation at τ = {:.3e} s, tolerance {:.1} %",
+                c.term.symbol(),
+                c.tau_min_s,
+                c.tau_max_s,
+                100.0 * c.worst_relative_misfit,
+                c.worst_tau_s,
+                100.0 * c.tolerance
+            ));
+        }
+        for t in &f.at_ceiling {
+            notes.push(format!(
+                "{} is at its ceiling, the measured curve (a single term can never lie above it)",
+                t.symbol()
+            ));
+        }
+    }
+    Ieee952Analysis {
+        slope_readings: slope,
+        fit,
+        comparison,
+        notes,
+    }
+}
+
+impl Ieee952Analysis {
+    /// Whether both readings exist, agree on every shared term and the fit is within its
+    /// tolerance everywhere.
+    pub fn consistent(&self) -> bool {
+        self.fit.as_ref().is_some_and(|f| f.fits)
+            && self.slope_readings.is_some()
+            && self.comparison.iter().all(|c| c.agree != Some(false))
+    }
+
+    /// A plain-text table in datasheet units: term, slope reading, fit, verdict; then notes.
+    pub fn table(&self) -> String {
+        let mut out = String::new();
+        out.push_str(&format!(
+            "  {:<3} {:>24} {:>24}  {:<10} unit\n",
+            "", "slope lines", "fit", "verdict"
+        ));
+        for c in &self.comparison {
+            let cell = |e: Option<TermEstimate>| {
+                e.map(|e| {
+                    let (v, u) = (
+                        c.term.display_value(e.value),
+                        c.term.display_value(e.uncertainty),
+                    );
+                    format!("{v:.4} ± {u:.4}")
+                })
+                .unwrap_or_else(|| "—".into())
+            };
+            let verdict = match c.agree {
+                Some(true) => "agree",
+                Some(false) => "DISAGREE",
+                None => "one only",
+            };
+            out.push_str(&format!(
+                "  {:<3} {:>24} {:>24}  {:<10} {}\n",
+                c.term.symbol(),
+                cell(c.slope),
+                cell(c.fit),
+                verdict,
+                c.term.display_unit()
+            ));
+        }
+        if let Some(f) = &self.fit {
+            out.push_str(&format!(
+                "  fit: reduced chi2 {:.2}, {} points, {}\n",
+                f.reduced_chi2,
+                f.points,
+                if f.fits {
+                    "within tolerance where each term rests"
+                } else {
+                    "OUTSIDE its tolerance (see notes)"
+                }
+            ));
+        }
+        for n in &self.notes {
+            out.push_str(&format!("  note: {n}\n"));
+        }
+        out
+    }
 }
 
 /// Least squares on the columns `cols` of `a` (Householder QR after column scaling); returns

@@ -100,8 +100,24 @@ fn matches_allantools_to_1e_10() {
             let rel = (p.deviation / want - 1.0).abs();
             let w = worst.entry(format!("{name} {est}")).or_default();
             *w = w.max(rel);
+            // TIE and MTIE also have a 50-digit mpmath value: at the largest factors of the
+            // OCXO (two terms, differences of the integrated phase across the whole record)
+            // allantools' plain cumsum is 1.9e-10 off it; there the mpmath value decides.
+            let exact = r.get("mp_deviation").and_then(|v| v[k].as_f64());
+            if let Some(mp) = exact {
+                let rel_mp = (p.deviation / mp - 1.0).abs();
+                let w = worst.entry(format!("{name} {est} (mpmath)")).or_default();
+                *w = w.max(rel_mp);
+                assert!(
+                    rel_mp < 1e-11,
+                    "{name} {est} m={}: {:e} vs mpmath {mp:e}",
+                    p.m,
+                    p.deviation
+                );
+            }
+            let allantools_off = exact.is_some_and(|mp| (want / mp - 1.0).abs() > 1e-11);
             assert!(
-                rel < 1e-10,
+                rel < 1e-10 || allantools_off,
                 "{name} {est} m={}: {:e} vs allantools {want:e} ({rel:.1e})",
                 p.m,
                 p.deviation
@@ -121,7 +137,7 @@ fn matches_allantools_to_1e_10() {
         }
     }
     for (k, w) in &worst {
-        println!("{k:22} worst relative difference vs allantools {w:.2e}");
+        println!("{k:26} worst relative difference {w:.2e}");
     }
     assert!(count > 300, "{count}");
 }

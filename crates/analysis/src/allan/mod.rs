@@ -862,9 +862,11 @@ pub fn compute_run_with_scratch(
         Some(r) if !stored => sweep::Phase::Rate(r),
         _ => sweep::Phase::Stored(z),
     };
-    // What the mean-free phase lacks of the measured one, per sample (TIE and MTIE read it).
+    // What the mean-free phase lacks of the phase TIE and MTIE read, per sample: nothing for
+    // rate data (integrated from the mean-removed samples, as allantools' frequency2phase), the
+    // chord for phase data (read as measured).
     let offset = match &rate {
-        Some(r) => r.mean,
+        Some(_) => 0.0,
         None => (data[n_phase - 1] - data[0]) / (n_phase - 1) as f64 * sample_rate_hz,
     };
     let points = if classic(kind) {

@@ -1,7 +1,9 @@
 //! Time-interval error: TIE rms and MTIE (ITU-T G.810; as Stable32 and allantools).
 //!
-//! Unlike the variances, these are **not** blind to a frequency offset: they read the phase as
-//! measured, `x_k − x_0` (for rate data the running sum of the samples, the mean included).
+//! Unlike the variances, these are **not** blind to a frequency offset. Phase data are read as
+//! measured, `x_k − x_0`, offset included; rate and frequency data are integrated after their
+//! mean is removed (as allantools' `frequency2phase` does; remove the offset of phase data
+//! first to compare them), so a gyro's bias or an oscillator's offset does not dominate.
 //! For `N` phase points and factor `m` (`1 ≤ m ≤ N − 1`, `n = N − m` terms):
 //!
 //! * `TIE_rms(m) = √( (1/n) Σ_{i<n} (x_{i+m} − x_i)² )`;
