@@ -19,3 +19,4 @@ pub mod rate_filter;
 pub mod reproduce;
 pub mod sim;
 pub mod stabilize;
+pub mod stationarity;

@@ -6,7 +6,9 @@ mod array_calibrate; // calibration of an accelerometer array from still orienta
 mod array_eval; // leave-one-out evaluation on a gyro array
 mod faults; // the fault-injection table of the guarded filter
 mod noise_allan; // the Allan family against allantools, Stable32, NIST SP 1065 and R avar
+mod noise_allan_more; // TDEV, the total deviations, the Theo family, TIE against allantools and Stable32
 mod noise_ieee952; // IEEE-952 terms on synthetic five-term noise
+mod noise_ieee952_trust; // IEEE-952 terms against the curve: ADIS, PX4, simulated gyros
 mod noise_levels; // the paper's noise level against closed forms
 mod noise_welch; // Welch PSD against scipy.signal
 mod sim_kinematics; // the simulator's rigid-body kinematics against closed forms

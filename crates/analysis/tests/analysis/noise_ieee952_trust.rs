@@ -4,15 +4,13 @@
 //!
 //! On simulated gyros with known `N`, `B`, `K` (the analysis crate's own noise generators:
 //! white noise, the Gauss–Markov flicker bank, the rate random walk), on the real ADIS16405
-//! record (3 axes, read from ../shared/data when present, CC BY-NC-SA, not in the repo) and on
+//! record (3 axes, from the datasets folder when present, CC BY-NC-SA, not in the repo) and on
 //! the static segment of the PX4 sample log (t ≥ 7.46 s, 250 Hz).
 
 use gyroaid_analysis::allan::{self, AllanKind, AllanOptions, AllanPoint, DataKind, TauSpec};
 use gyroaid_analysis::ieee952::{self, BIAS_INSTABILITY_FACTOR, Ieee952Analysis, Term};
 use gyroaid_analysis::progress::NoProgress;
 use gyroaid_analysis::sim::noise::{Flicker, NoiseRng, RandomWalk, white_sigma};
-
-const SHARED: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../../../shared/data");
 
 fn oadev(rate: &[f64], fs: f64, taus: TauSpec) -> Vec<AllanPoint> {
     let opts = AllanOptions {
@@ -192,8 +190,8 @@ fn out_of_range_taus_are_dropped_with_a_note() {
     assert!(notes[1].contains("below the sample period"), "{notes:?}");
 }
 
-fn read_csv_columns(path: &str, names: &[&str]) -> Option<Vec<Vec<f64>>> {
-    let text = std::fs::read_to_string(path).ok()?;
+fn read_csv_columns(rel: &str, names: &[&str]) -> Option<Vec<Vec<f64>>> {
+    let text = std::fs::read_to_string(gyroaid_testkit::data::data(rel)?).ok()?;
     let mut lines = text.lines();
     let header: Vec<&str> = lines.next()?.split(',').collect();
     let idx: Vec<usize> = names
@@ -217,10 +215,9 @@ fn read_csv_columns(path: &str, names: &[&str]) -> Option<Vec<Vec<f64>>> {
 #[test]
 fn adis16405_terms_respect_the_curve() {
     let Some(cols) = read_csv_columns(
-        &format!("{SHARED}/adis16405-static/adis16405_imu1_gyro_dps.csv"),
+        "adis16405-static/adis16405_imu1_gyro_dps.csv",
         &["gyro_x_dps", "gyro_y_dps", "gyro_z_dps"],
     ) else {
-        println!("SKIP: {SHARED}/adis16405-static not present (CC BY-NC-SA data, not in the repo)");
         return;
     };
     let deg = std::f64::consts::PI / 180.0;
@@ -261,10 +258,9 @@ fn adis16405_terms_respect_the_curve() {
 #[test]
 fn px4_static_segment_terms_agree() {
     let Some(cols) = read_csv_columns(
-        &format!("{SHARED}/px4-ulog-sample/sample_sensor_combined_0.csv"),
+        "px4-ulog-sample/sample_sensor_combined_0.csv",
         &["timestamp", "gyro_rad[0]", "gyro_rad[1]", "gyro_rad[2]"],
     ) else {
-        println!("SKIP: {SHARED}/px4-ulog-sample not present");
         return;
     };
     let t0 = cols[0][0];
