@@ -46,6 +46,7 @@
 //! See [`ci`]: noise identification per `τ` (lag-1 ACF, B1/R(n) below 30 points), Greenhall's
 //! EDF and chi-square bounds at [`AllanOptions::confidence`] (default 0.683, 1 σ, as Stable32).
 
+pub mod all_tau;
 pub mod ci;
 mod extended;
 mod par;
@@ -843,7 +844,7 @@ pub fn compute_run_with_scratch(
     // Rate data: the classic estimators but the modified one, and the noise identification,
     // rebuild the phase piece by piece from the samples; the modified variance, the other
     // estimators and phase data read it stored in `scratch`.
-    let stored = kind == AllanKind::Modified || is_phase || !classic(kind);
+    let stored = kind == AllanKind::Modified || is_phase || !classic(kind) || fft_path(kind, &ms);
     let rate = (!is_phase).then(|| sweep::RatePhase::new(data));
     if let Some(r) = &rate {
         // A NaN or infinity anywhere makes the mean non-finite (no separate pass to check);
@@ -885,6 +886,46 @@ pub fn compute_run_with_scratch(
     Ok(AllanRun { points, dropped })
 }
 
+/// Whether the OADEV sums of `ms` go through the FFT path of [`all_tau`] (many long factors).
+fn fft_path(kind: AllanKind, ms: &[usize]) -> bool {
+    kind == AllanKind::Overlapping
+        && ms.iter().filter(|&&m| m >= all_tau::DIRECT_BELOW).count() >= all_tau::MIN_FACTORS
+}
+
+/// The overlapping Allan sums of `ms`: the direct sweep, or for many long factors the FFT path
+/// for those (spot-checked against the direct sums at a few factors; on any disagreement
+/// beyond [`all_tau::CHECK_TOLERANCE`] the direct sweep does them all).
+fn overlapping_sums(phase: &sweep::Phase<'_>, ms: &[usize], progress: &dyn Progress) -> Vec<f64> {
+    let kind = AllanKind::Overlapping;
+    let (sweep::Phase::Stored(z), true) = (phase, fft_path(kind, ms)) else {
+        return sweep::blocked_sums(phase, kind, ms, progress);
+    };
+    let split = ms.partition_point(|&m| m < all_tau::DIRECT_BELOW);
+    let (small, large) = ms.split_at(split);
+    let mut sums = if small.is_empty() {
+        Vec::new()
+    } else {
+        sweep::blocked_sums(phase, kind, small, progress)
+    };
+    let n_phase = z.len();
+    let work: u64 = large.iter().map(|&m| kind.terms(n_phase, m) as u64).sum();
+    let fast = all_tau::oadev_sums(z, large, progress, work);
+    // Spot checks: six factors across the range, directly.
+    let picks: Vec<usize> = (0..6).map(|k| k * (large.len() - 1) / 5).collect();
+    let picked: Vec<usize> = picks.iter().map(|&i| large[i]).collect();
+    let direct = sweep::blocked_sums(phase, kind, &picked, &NoProgress);
+    let agrees = picks
+        .iter()
+        .zip(&direct)
+        .all(|(&i, d)| ((fast[i] - d) / d).abs() <= all_tau::CHECK_TOLERANCE);
+    if agrees {
+        sums.extend(fast);
+    } else {
+        sums.extend(sweep::blocked_sums(phase, kind, large, &NoProgress));
+    }
+    sums
+}
+
 /// Fewest phase points for any `τ` of `kind`.
 fn min_phase_points(kind: AllanKind) -> usize {
     match kind {
@@ -913,9 +954,8 @@ fn classic_points(
     progress.start(total, "allan deviation");
     // Overlapping estimators: all taus in one cache-blocked sweep (see `blocked_sums`).
     let blocked = match kind {
-        AllanKind::Overlapping | AllanKind::OverlappingHadamard => {
-            Some(sweep::blocked_sums(phase, kind, ms, progress))
-        }
+        AllanKind::Overlapping => Some(overlapping_sums(phase, ms, progress)),
+        AllanKind::OverlappingHadamard => Some(sweep::blocked_sums(phase, kind, ms, progress)),
         _ => None,
     };
     // The noise type of the whole run at once: beyond the identification limit Stable32 repeats

@@ -5,6 +5,7 @@
 mod array_calibrate; // calibration of an accelerometer array from still orientations
 mod array_eval; // leave-one-out evaluation on a gyro array
 mod faults; // the fault-injection table of the guarded filter
+mod noise_all_tau; // OADEV at every tau (FFT path) against the direct sums
 mod noise_allan; // the Allan family against allantools, Stable32, NIST SP 1065 and R avar
 mod noise_allan_more; // TDEV, the total deviations, the Theo family, TIE against allantools and Stable32
 mod noise_ieee952; // IEEE-952 terms on synthetic five-term noise

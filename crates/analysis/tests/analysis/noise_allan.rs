@@ -527,10 +527,7 @@ fn noise_id_matches_stable32_all_tau_alpha_columns() {
             .iter()
             .map(|p| p.alpha.expect("α with intervals"))
             .collect();
-        let n_rate = match dk {
-            DataKind::Rate => data.len(),
-            DataKind::Phase => data.len() - 1,
-        };
+        let n_rate = dk.phase_points(data.len()) - 1;
         let mut wrong = Vec::new();
         for (r, a) in rows.iter().zip(&alphas) {
             if *a != r.alpha {
