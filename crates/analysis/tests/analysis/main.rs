@@ -11,6 +11,7 @@ mod noise_allan_more; // TDEV, the total deviations, the Theo family, TIE agains
 mod noise_ieee952; // IEEE-952 terms on synthetic five-term noise
 mod noise_ieee952_trust; // IEEE-952 terms against the curve: ADIS, PX4, simulated gyros
 mod noise_levels; // the paper's noise level against closed forms
+mod noise_offset; // a 1e7 offset (raw OCXO readings in Hz) against a 50-digit reference
 mod noise_welch; // Welch PSD against scipy.signal
 mod sim_kinematics; // the simulator's rigid-body kinematics against closed forms
 mod sim_motion_file; // motion files and simulated columns
