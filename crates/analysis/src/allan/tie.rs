@@ -28,6 +28,9 @@ pub(super) fn tie_sum(z: &[f64], m: usize, c: f64) -> f64 {
     })
 }
 
+/// One block's running extrema: prefix max, prefix min, suffix max, suffix min.
+type Extrema = (Vec<f64>, Vec<f64>, Vec<f64>, Vec<f64>);
+
 /// `max_i (max − min of x[i ..= i + m])` over `i < N − m` (van Herk–Gil-Werman).
 pub(super) fn mtie(x: &[f64], m: usize) -> f64 {
     let w = m + 1;
@@ -36,7 +39,7 @@ pub(super) fn mtie(x: &[f64], m: usize) -> f64 {
     // Blocks of w points: within each, prefix extrema g (from the block start) and suffix
     // extrema h (to the block end); a window [i, i + m] spans at most two blocks, and its
     // extremum is ext(h[i], g[i + m]).
-    let blocks: Vec<(Vec<f64>, Vec<f64>, Vec<f64>, Vec<f64>)> = x
+    let blocks: Vec<Extrema> = x
         .par_chunks(w)
         .map(|b| {
             let mut gmax = b.to_vec();
