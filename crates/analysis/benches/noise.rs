@@ -1,8 +1,10 @@
 #![allow(missing_docs)] // criterion_group! generates an undocumented function.
 
 //! Criterion benchmarks of the noise analysis on 10⁷ samples: OADEV at octave taus (without and
-//! with confidence intervals) and Welch with 4096-point segments. The ratios against allantools
-//! and scipy on the same data come from `bench/peers/noise_vs_peers.py`.
+//! with confidence intervals) and Welch with 4096-point segments; and OADEV at every τ of 10⁶
+//! samples (the FFT path; the target is 10 s on 2 cores). The ratios against allantools
+//! and scipy on the same data come from `bench/peers/noise_vs_peers.py` and
+//! `bench/peers/allan_vs_allantools.py` (every estimator).
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use gyroaid_analysis::allan::{self, AllanKind, AllanOptions, DataKind, TauSpec};
@@ -65,5 +67,22 @@ fn noise(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, noise);
+fn all_tau(c: &mut Criterion) {
+    let x = record(1_000_000);
+    let mut g = c.benchmark_group("noise_1e6");
+    // About 3 s an iteration on 2 cores: ten samples need about 40 s.
+    g.sample_size(10)
+        .measurement_time(std::time::Duration::from_secs(40));
+    let every = AllanOptions {
+        kind: AllanKind::Overlapping,
+        taus: TauSpec::All,
+        confidence: None,
+    };
+    g.bench_function("oadev_every_tau", |b| {
+        b.iter(|| allan::compute(&x, DataKind::Rate, 100.0, &every, &NoProgress).unwrap())
+    });
+    g.finish();
+}
+
+criterion_group!(benches, noise, all_tau);
 criterion_main!(benches);

@@ -515,11 +515,18 @@ impl Ieee952Fit {
     }
 }
 
+/// How many of a point's standard uncertainties the ceilings of `K` and `R` allow above it.
+///
+/// They rest on the few long-`τ` averages, which stray jointly (neighbouring `τ` share most of
+/// their data): a ceiling at each point's 1-σ upper bound is, over a dozen such points, almost
+/// always set by one that strayed low, and held a simulated `K` 10–15 % under its true value.
+pub const CEILING_SIGMAS: f64 = 3.0;
+
 /// The largest coefficient `term²` the measured curve allows: a sum of positive terms is never
 /// below one of them. For `B` the measured minimum itself (`B ≤ σ_min/0.664`); for `K` and
-/// `R`, set by the few long-`τ` averages, each point's upper 1-σ bound. `Q` and `N` have none:
-/// their ceilings would come from the shortest `τ`, where a sensor's bandwidth lowers the curve
-/// below the model.
+/// `R`, set by the few long-`τ` averages, each point's upper bound at [`CEILING_SIGMAS`]
+/// (`σ·e^{3u}`, `u` its relative uncertainty). `Q` and `N` have none: their ceilings would come
+/// from the shortest `τ`, where a sensor's bandwidth lowers the curve below the model.
 fn ceiling(term: Term, pts: &[&AllanPoint]) -> f64 {
     match term {
         Term::Quantization | Term::AngleRandomWalk => f64::INFINITY,
@@ -529,9 +536,7 @@ fn ceiling(term: Term, pts: &[&AllanPoint]) -> f64 {
                 let high = if term == Term::BiasInstability {
                     p.deviation
                 } else {
-                    p.ci_high
-                        .unwrap_or(p.deviation * (1.0 + rel_sigma(p)))
-                        .max(p.deviation)
+                    p.deviation * (CEILING_SIGMAS * rel_sigma(p)).exp()
                 };
                 high * high / term.basis(p.tau_s)
             })

@@ -134,25 +134,10 @@ pub(super) fn points(
                 AllanKind::Mtie => tie::mtie(measured.as_deref().expect("made for MTIE"), m) * tau0,
                 classic => unreachable!("{classic:?} is computed by the sweeps"),
             };
-            let mut p = AllanPoint {
-                tau_s,
-                m,
-                n,
-                deviation,
-                alpha: None,
-                edf: None,
-                ci_low: None,
-                ci_high: None,
-            };
+            let mut p = AllanPoint::new(tau_s, m, n, deviation);
             if let (Some(conf), Some(alphas)) = (opts.confidence, &alphas) {
                 let alpha = alphas[idx];
-                p.alpha = Some(alpha);
-                if let Some(e) = edf(kind, alpha, m, n_phase) {
-                    let (lo, hi) = ci::chi2_bounds(deviation, e, conf);
-                    p.edf = Some(e);
-                    p.ci_low = Some(lo);
-                    p.ci_high = Some(hi);
-                }
+                p.set_interval(alpha, edf(kind, alpha, m, n_phase), conf);
             }
             progress.advance(cost(kind, n_phase, m));
             p

@@ -364,7 +364,8 @@ pub enum TauSpec {
     Decade,
     /// About `n` log-spaced `m` per decade, rounded to integers, duplicates removed.
     PerDecade(usize),
-    /// Every `m` (cost `O(N²)`: for short records only).
+    /// Every `m` (OADEV: the FFT path of [`all_tau`], `O(N log² N)`; the other estimators
+    /// pay `O(N)` or `O(N·m)` per `m`, so every `m` of a long record is slow).
     All,
     /// Explicit averaging times in seconds (rounded to the nearest multiple of `τ₀`).
     Seconds(Vec<f64>),
@@ -414,6 +415,34 @@ pub struct AllanPoint {
     pub ci_low: Option<f64>,
     /// Upper confidence bound of the deviation.
     pub ci_high: Option<f64>,
+}
+
+impl AllanPoint {
+    /// A point without noise type or interval.
+    fn new(tau_s: f64, m: usize, n: usize, deviation: f64) -> Self {
+        AllanPoint {
+            tau_s,
+            m,
+            n,
+            deviation,
+            alpha: None,
+            edf: None,
+            ci_low: None,
+            ci_high: None,
+        }
+    }
+
+    /// Sets the noise type `alpha` and, when the EDF is known, the chi-square bounds at
+    /// `confidence`.
+    fn set_interval(&mut self, alpha: i32, edf: Option<f64>, confidence: f64) {
+        self.alpha = Some(alpha);
+        if let Some(e) = edf {
+            let (lo, hi) = ci::chi2_bounds(self.deviation, e, confidence);
+            self.edf = Some(e);
+            self.ci_low = Some(lo);
+            self.ci_high = Some(hi);
+        }
+    }
 }
 
 /// Overlapping-style deviation of rate data with 1-σ confidence intervals.
@@ -863,11 +892,12 @@ pub fn compute_run_with_scratch(
         Some(r) if !stored => sweep::Phase::Rate(r),
         _ => sweep::Phase::Stored(z),
     };
-    // What the mean-free phase lacks of the phase TIE and MTIE read, per sample: nothing for
-    // rate data (integrated from the mean-removed samples, as allantools' frequency2phase), the
-    // chord for phase data (read as measured).
+    // What the mean-free phase lacks of the phase TIE and MTIE read, per sample: for rate data
+    // (integrated from the mean-removed samples, as allantools' frequency2phase) only the
+    // rounding of the mean (a ramp of up to half an ulp of ȳ per sample, 10⁻⁹ for readings of
+    // 10⁷ Hz: TIE is not blind to it); for phase data the chord (read as measured).
     let offset = match &rate {
-        Some(_) => 0.0,
+        Some(r) => -r.mean_residual,
         None => (data[n_phase - 1] - data[0]) / (n_phase - 1) as f64 * sample_rate_hz,
     };
     let points = if classic(kind) {
@@ -991,25 +1021,11 @@ fn classic_points(
                 (None, sweep::Phase::Stored(z)) => variance(z, kind, m, n),
             };
             let dev = var.max(0.0).sqrt();
-            let mut p = AllanPoint {
-                tau_s: m as f64 / sample_rate_hz,
-                m,
-                n,
-                deviation: dev,
-                alpha: None,
-                edf: None,
-                ci_low: None,
-                ci_high: None,
-            };
+            let mut p = AllanPoint::new(m as f64 / sample_rate_hz, m, n, dev);
             if let (Some(conf), Some(alphas)) = (opts.confidence, &alphas) {
                 let alpha = alphas[idx];
-                p.alpha = Some(alpha);
-                if let Some(edf) = ci::edf_greenhall(alpha, kind.edf_kind(), m, n_phase) {
-                    let (lo, hi) = ci::chi2_bounds(dev, edf, conf);
-                    p.edf = Some(edf);
-                    p.ci_low = Some(lo);
-                    p.ci_high = Some(hi);
-                }
+                let edf = ci::edf_greenhall(alpha, kind.edf_kind(), m, n_phase);
+                p.set_interval(alpha, edf, conf);
             }
             if blocked.is_none() {
                 progress.advance(n as u64);
@@ -1080,40 +1096,33 @@ pub(crate) fn modified_sum<R: sweep::Reader>(
     n: usize,
 ) -> f64 {
     let segment = (4 * m).max(1 << 16);
-    let parts: Vec<f64> = (0..n.div_ceil(segment))
-        .into_par_iter()
-        .map(|k| {
-            let (start, end) = (k * segment, ((k + 1) * segment).min(n));
-            // `d2(i) = z[i + 2m] − 2z[i + m] + z[i]` with each of its points from its own reader.
-            let d2 =
-                |r: &mut [R; 3], i: usize| r[2].at(i + 2 * m) - 2.0 * r[1].at(i + m) + r[0].at(i);
-            let mut first: [R; 3] = core::array::from_fn(|_| reader());
-            let mut s = Sum::default();
-            (start..start + m).for_each(|i| s.add(d2(&mut first, i)));
-            let mut s = s.value();
-            // The window's entering and leaving second differences, each point from its own
-            // reader (increasing positions, so cursors rebuild each stretch once).
-            let (mut entering, mut leaving): ([R; 3], [R; 3]) = (
-                core::array::from_fn(|_| reader()),
-                core::array::from_fn(|_| reader()),
-            );
-            let mut total = Sum::default();
-            let mut block = s * s;
-            for j in start + 1..end {
-                s += d2(&mut entering, j + m - 1) - d2(&mut leaving, j - 1);
-                block += s * s;
-                if (j - start) % sweep::BLOCK == sweep::BLOCK - 1 {
-                    total.add(block);
-                    block = 0.0;
-                }
+    par::pieces(0..n, segment, |r| {
+        let (start, end) = (r.start, r.end);
+        // `d2(i) = z[i + 2m] − 2z[i + m] + z[i]` with each of its points from its own reader.
+        let d2 = |r: &mut [R; 3], i: usize| r[2].at(i + 2 * m) - 2.0 * r[1].at(i + m) + r[0].at(i);
+        let mut first: [R; 3] = core::array::from_fn(|_| reader());
+        let mut s = Sum::default();
+        (start..start + m).for_each(|i| s.add(d2(&mut first, i)));
+        let mut s = s.value();
+        // The window's entering and leaving second differences, each point from its own
+        // reader (increasing positions, so cursors rebuild each stretch once).
+        let (mut entering, mut leaving): ([R; 3], [R; 3]) = (
+            core::array::from_fn(|_| reader()),
+            core::array::from_fn(|_| reader()),
+        );
+        let mut total = Sum::default();
+        let mut block = s * s;
+        for j in start + 1..end {
+            s += d2(&mut entering, j + m - 1) - d2(&mut leaving, j - 1);
+            block += s * s;
+            if (j - start) % sweep::BLOCK == sweep::BLOCK - 1 {
+                total.add(block);
+                block = 0.0;
             }
-            total.add(block);
-            total.value()
-        })
-        .collect();
-    let mut total = Sum::default();
-    parts.iter().for_each(|p| total.add(*p));
-    total.value()
+        }
+        total.add(block);
+        total.value()
+    })
 }
 
 #[cfg(test)]

@@ -134,6 +134,10 @@ pub(super) struct RatePhase<'a> {
     y: &'a [f64],
     /// `ȳ` (not finite when a sample is not finite).
     pub(super) mean: f64,
+    /// What `mean` lacks of the exact mean (its rounding, up to half an ulp of `ȳ`): `z` is
+    /// mean-free to within the ramp `k·mean_residual`, to which the variances are blind and
+    /// which TIE and MTIE take back out.
+    pub(super) mean_residual: f64,
     /// `z` at `g·ROW`, `g = 0 ..= N / ROW`.
     starts: Vec<f64>,
 }
@@ -159,9 +163,17 @@ impl<'a> RatePhase<'a> {
             acc.add((-offset).mul_add(c.len() as f64, *t));
             starts.push(acc.value());
         }
+        // The total over every row is `z_N`, zero for the exact mean: `N` times the mean's
+        // rounding.
+        let mean_residual = acc.value() / y.len().max(1) as f64;
         // `z` has N + 1 points: no start beyond the last one.
         starts.truncate(y.len() / ROW + 1);
-        Self { y, mean, starts }
+        Self {
+            y,
+            mean,
+            mean_residual,
+            starts,
+        }
     }
 
     /// Eight whole rows `g[c]` into `out[c]`, side by side (independent dependency chains).

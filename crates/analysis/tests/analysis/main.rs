@@ -8,6 +8,7 @@ mod faults; // the fault-injection table of the guarded filter
 mod noise_all_tau; // OADEV at every tau (FFT path) against the direct sums
 mod noise_allan; // the Allan family against allantools, Stable32, NIST SP 1065 and R avar
 mod noise_allan_more; // TDEV, the total deviations, the Theo family, TIE against allantools and Stable32
+mod noise_files; // the reference files of reference/noise the noise modules share
 mod noise_ieee952; // IEEE-952 terms on synthetic five-term noise
 mod noise_ieee952_trust; // IEEE-952 terms against the curve: ADIS, PX4, simulated gyros
 mod noise_levels; // the paper's noise level against closed forms

@@ -6,9 +6,8 @@
 
 use gyroaid_analysis::allan::{self, AllanKind, AllanOptions, DataKind, TauSpec};
 use gyroaid_analysis::progress::NoProgress;
-use serde_json::Value;
 
-const REF: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../../reference/noise");
+use crate::noise_files::{golden, ocxo_y, read_column, read_s32, s32_tolerance, stable32_text};
 
 fn kind_of(name: &str) -> AllanKind {
     match name {
@@ -41,9 +40,7 @@ fn run(
 /// implementation to < 2e-14 on these records, see `check_rel` in the JSON).
 #[test]
 fn matches_allantools_to_1e_10() {
-    let g: Value =
-        serde_json::from_str(&std::fs::read_to_string(format!("{REF}/allan_golden.json")).unwrap())
-            .unwrap();
+    let g = golden("allan_golden.json");
     let mut worst: f64 = 0.0;
     let mut count = 0;
     for r in g["results"].as_array().unwrap() {
@@ -100,59 +97,7 @@ fn matches_allantools_to_1e_10() {
     println!("{count} points, worst relative difference vs allantools {worst:.2e}");
 }
 
-struct S32Row {
-    m: usize,
-    n: usize,
-    alpha: i32,
-    min: f64,
-    sigma: f64,
-    max: f64,
-}
-
-fn read_s32(file: &str) -> Vec<S32Row> {
-    std::fs::read_to_string(format!("{REF}/stable32/{file}"))
-        .unwrap()
-        .lines()
-        .filter(|l| !l.trim_start().starts_with('#') && !l.trim().is_empty())
-        .map(|l| {
-            let c: Vec<&str> = l.split_whitespace().collect();
-            S32Row {
-                m: c[0].parse().unwrap(),
-                n: c[2].parse().unwrap(),
-                alpha: c[3].parse().unwrap(),
-                min: c[4].parse().unwrap(),
-                sigma: c[5].parse().unwrap(),
-                max: c[6].parse().unwrap(),
-            }
-        })
-        .collect()
-}
-
 /// Loads a one-value-per-line file, skipping `#` lines and blank lines.
-fn read_column(file: &str) -> Vec<f64> {
-    std::fs::read_to_string(format!("{REF}/stable32/{file}"))
-        .unwrap()
-        .lines()
-        .map(str::trim)
-        .filter(|l| !l.starts_with('#') && !l.is_empty())
-        .map(|l| l.parse().unwrap())
-        .collect()
-}
-
-fn ocxo_y() -> Vec<f64> {
-    // As allantools' tests: y = f/1e7 − 1 (frequency2fractional with mean_frequency = 1e7).
-    read_column("ocxo_frequency.txt")
-        .iter()
-        .map(|f| f / 1.0e7 - 1.0)
-        .collect()
-}
-
-/// Half a unit in Stable32's 5th printed digit, plus 2 % of that for its own arithmetic.
-fn s32_tolerance(printed: f64) -> f64 {
-    let exp = printed.abs().log10().floor();
-    0.5e-4 * 10f64.powf(exp) * 1.02
-}
-
 fn check_alltau(data: &[f64], dk: DataKind, file: &str, kind: AllanKind) -> usize {
     let rows = read_s32(file);
     let pts = run(
@@ -226,7 +171,7 @@ fn matches_nbs14_published_values() {
     }
     let phase10 = read_column("nbs14_10_phase.txt");
     let freq9 = read_column("nbs14_10_freq.txt");
-    let reference = std::fs::read_to_string(format!("{REF}/stable32/nbs14_reference.csv")).unwrap();
+    let reference = stable32_text("nbs14_reference.csv");
     let mut checked = 0;
     for line in reference.lines().skip(1) {
         let c: Vec<&str> = line.split(',').collect();

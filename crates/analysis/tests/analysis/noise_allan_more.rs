@@ -8,24 +8,7 @@ use gyroaid_analysis::allan::{self, AllanKind, AllanOptions, DataKind, TauSpec};
 use gyroaid_analysis::progress::NoProgress;
 use serde_json::Value;
 
-const REF: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../../reference/noise");
-
-fn read_column(file: &str) -> Vec<f64> {
-    std::fs::read_to_string(format!("{REF}/stable32/{file}"))
-        .unwrap()
-        .lines()
-        .map(str::trim)
-        .filter(|l| !l.starts_with('#') && !l.is_empty())
-        .map(|l| l.parse().unwrap())
-        .collect()
-}
-
-fn ocxo_y() -> Vec<f64> {
-    read_column("ocxo_frequency.txt")
-        .iter()
-        .map(|f| f / 1.0e7 - 1.0)
-        .collect()
-}
+use crate::noise_files::{golden, ocxo_y, read_column, read_s32, s32_tolerance, stable32_text};
 
 fn run(data: &[f64], dk: DataKind, fs: f64, kind: AllanKind, ms: Vec<usize>) -> allan::AllanRun {
     let opts = AllanOptions {
@@ -73,10 +56,7 @@ fn record(rec: &Value) -> (Vec<f64>, DataKind, f64) {
 
 #[test]
 fn matches_allantools_to_1e_10() {
-    let g: Value = serde_json::from_str(
-        &std::fs::read_to_string(format!("{REF}/allan_more_golden.json")).unwrap(),
-    )
-    .unwrap();
+    let g = golden("allan_more_golden.json");
     let mut worst: std::collections::BTreeMap<String, f64> = Default::default();
     let mut count = 0;
     for r in g["results"].as_array().unwrap() {
@@ -140,34 +120,6 @@ fn matches_allantools_to_1e_10() {
         println!("{k:26} worst relative difference {w:.2e}");
     }
     assert!(count > 300, "{count}");
-}
-
-struct S32Row {
-    m: usize,
-    n: usize,
-    sigma: f64,
-}
-
-fn read_s32(file: &str) -> Vec<S32Row> {
-    std::fs::read_to_string(format!("{REF}/stable32/{file}"))
-        .unwrap()
-        .lines()
-        .filter(|l| !l.trim_start().starts_with('#') && !l.trim().is_empty())
-        .map(|l| {
-            let c: Vec<&str> = l.split_whitespace().collect();
-            S32Row {
-                m: c[0].parse().unwrap(),
-                n: c[2].parse().unwrap(),
-                sigma: c[5].parse().unwrap(),
-            }
-        })
-        .collect()
-}
-
-/// Half a unit in Stable32's 5th printed digit, plus 2 % of that for its own arithmetic.
-fn s32_tolerance(printed: f64) -> f64 {
-    let exp = printed.abs().log10().floor();
-    0.5e-4 * 10f64.powf(exp) * 1.02
 }
 
 #[test]
@@ -237,7 +189,7 @@ fn matches_nbs14_totdev_and_tdev() {
         })
         .collect();
     let phase10 = read_column("nbs14_10_phase.txt");
-    let reference = std::fs::read_to_string(format!("{REF}/stable32/nbs14_reference.csv")).unwrap();
+    let reference = stable32_text("nbs14_reference.csv");
     let mut checked = 0;
     let mut worst = 0.0f64;
     for line in reference.lines().skip(1) {
