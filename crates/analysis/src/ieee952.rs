@@ -564,6 +564,9 @@ impl BoundedFit {
     }
 }
 
+/// Weighted residual sums of squares (χ² units) closer than this are equally good fits.
+const RSS_TIE: f64 = 1e-9;
+
 /// The weighted fit with relative deviation uncertainties `u` and coefficient ceilings,
 /// solved exactly over the 3⁵ cases of which coefficients are free, zero or at the ceiling.
 fn bounded_fit(pts: &[&AllanPoint], u: &[f64], ceiling: &[f64; 5]) -> Option<BoundedFit> {
@@ -621,7 +624,15 @@ fn bounded_fit(pts: &[&AllanPoint], u: &[f64], ceiling: &[f64; 5]) -> Option<Bou
         for (v, &j) in var.iter().zip(&free) {
             var5[j] = *v;
         }
-        if best.as_ref().is_none_or(|b| rss < b.rss * (1.0 - 1e-12)) {
+        // Equally good cases (an exactly determined fit of few points: two points are matched
+        // by N alone and by Q with K) go to the one with the fewest terms.
+        let terms = coef.iter().filter(|c| **c > 0.0).count();
+        let better = best.as_ref().is_none_or(|b| {
+            let tie = RSS_TIE.max(1e-12 * b.rss);
+            let b_terms = b.coef.iter().filter(|c| **c > 0.0).count();
+            rss < b.rss - tie || (rss <= b.rss + tie && terms < b_terms)
+        });
+        if better {
             best = Some(BoundedFit {
                 rss,
                 coef,

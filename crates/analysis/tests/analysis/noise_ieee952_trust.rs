@@ -165,6 +165,38 @@ fn short_records_give_absent_readings_not_errors() {
         assert_eq!(a.fit.is_none(), ms.len() < 2, "{ms:?}");
         assert!(!a.notes.is_empty());
     }
+    // What two points can say is read: an exact white-noise curve σ = N/√τ at τ = 1, 2 s gives
+    // no slope lines (they need 3 points) but a fit whose N is the curve's, to rounding, and
+    // the comparison lists it with the slope reading absent.
+    let n_true = 3e-3;
+    let exact: Vec<AllanPoint> = [1usize, 2]
+        .iter()
+        .map(|&m| AllanPoint {
+            tau_s: m as f64,
+            m,
+            n: 1000 - 2 * m,
+            deviation: n_true / (m as f64).sqrt(),
+            alpha: Some(0),
+            edf: Some(500.0),
+            ci_low: None,
+            ci_high: None,
+        })
+        .collect();
+    let a = ieee952::analyse(&exact);
+    assert!(a.slope_readings.is_none());
+    let f = a.fit.as_ref().expect("two points are fitted");
+    let n_fit = f.terms.angle_random_walk.expect("N fitted");
+    assert!(
+        (n_fit.value / n_true - 1.0).abs() < 1e-9,
+        "N {} vs {n_true}",
+        n_fit.value
+    );
+    let row = a
+        .comparison
+        .iter()
+        .find(|c| c.term == Term::AngleRandomWalk)
+        .expect("N in the comparison");
+    assert!(row.slope.is_none() && row.fit.is_some() && row.agree.is_none());
     // An empty curve.
     let a = ieee952::analyse(&[]);
     assert!(a.fit.is_none() && a.slope_readings.is_none() && a.comparison.is_empty());
