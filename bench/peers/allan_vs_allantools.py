@@ -9,14 +9,15 @@ Usage (allantools from a virtual environment outside the repo):
    temporary directory outside the repo:
    - 10⁶ gyro-like rate samples (bias 0.4, white 0.35, a slow random walk) for the O(N)
      estimators (ADEV, OADEV, MDEV, TDEV, HDEV, OHDEV, TOTDEV, TIE rms) at octave factors;
-   - 10⁴ phase points (random-walk plus white FM, integrated) for MTOTDEV, TTOTDEV, HTOTDEV
-     and MTIE, whose allantools versions loop in Python (O(N·m) per τ);
+   - 2000 phase points (random-walk plus white FM, integrated) for MTOTDEV, TTOTDEV, HTOTDEV
+     and MTIE, whose allantools versions loop in Python (O(N·m) per τ: at 10⁴ points they take
+     minutes);
    - 2000 phase points for Theo1 (allantools: a double Python loop);
    - OADEV at every τ: gyroaid on 10⁴, 10⁵ and 10⁶ samples, allantools on 10⁴ (at 10⁵ it
      would take minutes).
    `--scale` multiplies every size (0.1 for a quick look).
 2. Times allantools (best of --repeats) and the `allan_estimators_bench` example of
-   gyroaid-analysis (`cargo run --release`, best of --repeats, no confidence intervals as
+   gyroaid-analysis (built with `cargo build --release`, skipped with --no-build; best of --repeats, no confidence intervals as
    allantools computes none) on the same files and factors.
 3. Checks that the deviations agree (1e-9 relative; Theo1 by factor m, as allantools reports
    τ = m τ₀ where gyroaid reports 0.75 m τ₀) and prints the times and ratios. The machine is
@@ -45,9 +46,11 @@ def octave(limit):
     return ms
 
 
+EXAMPLE = os.path.join(REPO, "target", "release", "examples", "allan_estimators_bench")
+
+
 def ours(path, rate, kind, repeats, specs):
-    cmd = ["cargo", "run", "--release", "-q", "-p", "gyroaid-analysis", "--example",
-           "allan_estimators_bench", "--", path, str(rate), kind, str(repeats)]
+    cmd = [EXAMPLE, path, str(rate), kind, str(repeats)]
     out = subprocess.run(cmd + [f"{e}={','.join(map(str, ms)) if ms != 'all' else 'all'}"
                                 for e, ms in specs],
                          cwd=REPO, check=True, capture_output=True, text=True)
@@ -58,11 +61,14 @@ def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--repeats", type=int, default=3)
     ap.add_argument("--scale", type=float, default=1.0)
+    ap.add_argument("--no-build", action="store_true",
+                    help="use the example as last built (target/release/examples)")
     args = ap.parse_args()
     rng = np.random.default_rng(14)
     tmp = tempfile.mkdtemp(prefix="gyroaid-allan-bench-")
-    subprocess.run(["cargo", "build", "--release", "-q", "-p", "gyroaid-analysis", "--example",
-                    "allan_estimators_bench"], cwd=REPO, check=True)
+    if not args.no_build:
+        subprocess.run(["cargo", "build", "--release", "-q", "-p", "gyroaid-analysis",
+                        "--example", "allan_estimators_bench"], cwd=REPO, check=True)
 
     def write(name, v):
         p = os.path.join(tmp, name)
@@ -76,7 +82,7 @@ def main():
         y = 1e-3 * rng.standard_normal(n - 1) + 1e-5 * np.cumsum(rng.standard_normal(n - 1))
         return np.concatenate([[0.0], np.cumsum(y)])
 
-    n_big, n_mid, n_theo = (int(v * args.scale) for v in (1_000_000, 10_000, 2000))
+    n_big, n_mid, n_theo = (int(v * args.scale) for v in (1_000_000, 2000, 2000))
     fs = 100.0
     y = gyro(n_big)
     x_mid = phase(n_mid)

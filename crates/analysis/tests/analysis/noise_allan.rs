@@ -7,7 +7,9 @@
 use gyroaid_analysis::allan::{self, AllanKind, AllanOptions, DataKind, TauSpec};
 use gyroaid_analysis::progress::NoProgress;
 
-use crate::noise_files::{golden, ocxo_y, read_column, read_s32, s32_tolerance, stable32_text};
+use crate::noise_files::{
+    golden, nbs14_1000, ocxo_y, read_column, read_s32, s32_tolerance, stable32_text,
+};
 
 fn kind_of(name: &str) -> AllanKind {
     match name {
@@ -152,15 +154,7 @@ fn matches_stable32_all_tau_files() {
 
 #[test]
 fn matches_nbs14_published_values() {
-    // NBS14 1000-point set: n0 = 1234567890, n_{i+1} = 16807 n_i mod (2^31 − 1), y_i = n_i/(2^31 − 1).
-    let mut n: u64 = 1_234_567_890;
-    let y: Vec<f64> = (0..1000)
-        .map(|_| {
-            let v = n as f64 / 2_147_483_647.0;
-            n = (16807 * n) % 2_147_483_647;
-            v
-        })
-        .collect();
+    let y = nbs14_1000();
     let file: Vec<f64> = read_column("nbs14_1000_freq.txt");
     assert_eq!(file.len(), 1000);
     for (a, b) in y.iter().zip(&file) {

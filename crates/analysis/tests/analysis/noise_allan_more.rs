@@ -8,7 +8,9 @@ use gyroaid_analysis::allan::{self, AllanKind, AllanOptions, DataKind, TauSpec};
 use gyroaid_analysis::progress::NoProgress;
 use serde_json::Value;
 
-use crate::noise_files::{golden, ocxo_y, read_column, read_s32, s32_tolerance, stable32_text};
+use crate::noise_files::{
+    golden, nbs14_1000, ocxo_y, read_column, read_s32, s32_tolerance, stable32_text,
+};
 
 fn run(data: &[f64], dk: DataKind, fs: f64, kind: AllanKind, ms: Vec<usize>) -> allan::AllanRun {
     let opts = AllanOptions {
@@ -180,14 +182,7 @@ fn matches_stable32_tdev_and_totdev_all_tau_files() {
 
 #[test]
 fn matches_nbs14_totdev_and_tdev() {
-    let mut n: u64 = 1_234_567_890;
-    let y: Vec<f64> = (0..1000)
-        .map(|_| {
-            let v = n as f64 / 2_147_483_647.0;
-            n = (16807 * n) % 2_147_483_647;
-            v
-        })
-        .collect();
+    let y = nbs14_1000();
     let phase10 = read_column("nbs14_10_phase.txt");
     let reference = stable32_text("nbs14_reference.csv");
     let mut checked = 0;

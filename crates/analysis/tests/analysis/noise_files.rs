@@ -35,6 +35,19 @@ pub fn ocxo_y() -> Vec<f64> {
         .collect()
 }
 
+/// The NBS14 1000-point frequency set from its definition: `n₀ = 1234567890`,
+/// `n_{i+1} = 16807·n_i mod (2³¹ − 1)`, `y_i = n_i/(2³¹ − 1)`.
+pub fn nbs14_1000() -> Vec<f64> {
+    let mut n: u64 = 1_234_567_890;
+    (0..1000)
+        .map(|_| {
+            let v = n as f64 / 2_147_483_647.0;
+            n = (16807 * n) % 2_147_483_647;
+            v
+        })
+        .collect()
+}
+
 /// One row of a Stable32 result table: `AF Tau # Alpha MinSigma Sigma MaxSigma`.
 pub struct S32Row {
     pub m: usize,
