@@ -24,5 +24,6 @@ pub mod rate_filter;
 pub mod reproduce;
 pub mod sim;
 pub mod stabilize;
+pub mod stationarity;
 pub mod tune;
 mod vec3;

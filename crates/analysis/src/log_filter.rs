@@ -21,7 +21,7 @@ use gyroaid_core::Axis;
 use gyroaid_core::units::{DEG_PER_RAD, RAD_PER_DEG};
 use serde::Serialize;
 
-use crate::levels::{self, detrended, mean_square};
+use crate::levels;
 use crate::platform::{FilterKind, NoiseSource, Platform};
 use crate::progress::NoProgress;
 use crate::psd::{self, WelchConfig};
@@ -499,8 +499,7 @@ fn set_levels(a: &mut AxisFiltered, platform: &Platform, gyro: &[f64], output: &
         .gyro_on(a.axis)
         .map(|g| g.white_noise_variance_rad2_s2(fs).sqrt())
         .unwrap_or(0.0);
-    let detrended_rms = mean_square(&detrended(&input_settled)).sqrt();
-    a.static_ish = sigma > 0.0 && detrended_rms <= 3.0 * sigma;
+    a.static_ish = crate::stationarity::is_static(&input_settled, sigma);
     a.input_level_deg_s_rt_hz = li.as_ref().map(|s| s.paper_level_per_rt_hz * DEG_PER_RAD);
     a.output_level_deg_s_rt_hz = lo.as_ref().map(|s| s.paper_level_per_rt_hz * DEG_PER_RAD);
     a.level_ratio = li

@@ -6,9 +6,10 @@
 
 use gyroaid_analysis::allan::{self, AllanKind, AllanOptions, DataKind, TauSpec};
 use gyroaid_analysis::progress::NoProgress;
-use serde_json::Value;
 
-const REF: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../../reference/noise");
+use crate::noise_files::{
+    golden, nbs14_1000, ocxo_y, read_column, read_s32, s32_tolerance, stable32_text,
+};
 
 fn kind_of(name: &str) -> AllanKind {
     match name {
@@ -41,9 +42,7 @@ fn run(
 /// implementation to < 2e-14 on these records, see `check_rel` in the JSON).
 #[test]
 fn matches_allantools_to_1e_10() {
-    let g: Value =
-        serde_json::from_str(&std::fs::read_to_string(format!("{REF}/allan_golden.json")).unwrap())
-            .unwrap();
+    let g = golden("allan_golden.json");
     let mut worst: f64 = 0.0;
     let mut count = 0;
     for r in g["results"].as_array().unwrap() {
@@ -100,59 +99,7 @@ fn matches_allantools_to_1e_10() {
     println!("{count} points, worst relative difference vs allantools {worst:.2e}");
 }
 
-struct S32Row {
-    m: usize,
-    n: usize,
-    alpha: i32,
-    min: f64,
-    sigma: f64,
-    max: f64,
-}
-
-fn read_s32(file: &str) -> Vec<S32Row> {
-    std::fs::read_to_string(format!("{REF}/stable32/{file}"))
-        .unwrap()
-        .lines()
-        .filter(|l| !l.trim_start().starts_with('#') && !l.trim().is_empty())
-        .map(|l| {
-            let c: Vec<&str> = l.split_whitespace().collect();
-            S32Row {
-                m: c[0].parse().unwrap(),
-                n: c[2].parse().unwrap(),
-                alpha: c[3].parse().unwrap(),
-                min: c[4].parse().unwrap(),
-                sigma: c[5].parse().unwrap(),
-                max: c[6].parse().unwrap(),
-            }
-        })
-        .collect()
-}
-
 /// Loads a one-value-per-line file, skipping `#` lines and blank lines.
-fn read_column(file: &str) -> Vec<f64> {
-    std::fs::read_to_string(format!("{REF}/stable32/{file}"))
-        .unwrap()
-        .lines()
-        .map(str::trim)
-        .filter(|l| !l.starts_with('#') && !l.is_empty())
-        .map(|l| l.parse().unwrap())
-        .collect()
-}
-
-fn ocxo_y() -> Vec<f64> {
-    // As allantools' tests: y = f/1e7 − 1 (frequency2fractional with mean_frequency = 1e7).
-    read_column("ocxo_frequency.txt")
-        .iter()
-        .map(|f| f / 1.0e7 - 1.0)
-        .collect()
-}
-
-/// Half a unit in Stable32's 5th printed digit, plus 2 % of that for its own arithmetic.
-fn s32_tolerance(printed: f64) -> f64 {
-    let exp = printed.abs().log10().floor();
-    0.5e-4 * 10f64.powf(exp) * 1.02
-}
-
 fn check_alltau(data: &[f64], dk: DataKind, file: &str, kind: AllanKind) -> usize {
     let rows = read_s32(file);
     let pts = run(
@@ -207,15 +154,7 @@ fn matches_stable32_all_tau_files() {
 
 #[test]
 fn matches_nbs14_published_values() {
-    // NBS14 1000-point set: n0 = 1234567890, n_{i+1} = 16807 n_i mod (2^31 − 1), y_i = n_i/(2^31 − 1).
-    let mut n: u64 = 1_234_567_890;
-    let y: Vec<f64> = (0..1000)
-        .map(|_| {
-            let v = n as f64 / 2_147_483_647.0;
-            n = (16807 * n) % 2_147_483_647;
-            v
-        })
-        .collect();
+    let y = nbs14_1000();
     let file: Vec<f64> = read_column("nbs14_1000_freq.txt");
     assert_eq!(file.len(), 1000);
     for (a, b) in y.iter().zip(&file) {
@@ -226,7 +165,7 @@ fn matches_nbs14_published_values() {
     }
     let phase10 = read_column("nbs14_10_phase.txt");
     let freq9 = read_column("nbs14_10_freq.txt");
-    let reference = std::fs::read_to_string(format!("{REF}/stable32/nbs14_reference.csv")).unwrap();
+    let reference = stable32_text("nbs14_reference.csv");
     let mut checked = 0;
     for line in reference.lines().skip(1) {
         let c: Vec<&str> = line.split(',').collect();
@@ -527,10 +466,7 @@ fn noise_id_matches_stable32_all_tau_alpha_columns() {
             .iter()
             .map(|p| p.alpha.expect("α with intervals"))
             .collect();
-        let n_rate = match dk {
-            DataKind::Rate => data.len(),
-            DataKind::Phase => data.len() - 1,
-        };
+        let n_rate = dk.phase_points(data.len()) - 1;
         let mut wrong = Vec::new();
         for (r, a) in rows.iter().zip(&alphas) {
             if *a != r.alpha {
