@@ -74,7 +74,7 @@ impl<T: Real> Biquad<T> {
 
     /// One step of direct form I on `state = [x1, x2, y1, y2]`.
     #[inline(always)]
-    fn step(&self, state: &mut [T; 4], x: T) -> T {
+    pub(crate) fn step(&self, state: &mut [T; 4], x: T) -> T {
         let [x1, x2, y1, y2] = *state;
         // The feedback term on y1 comes last so the loop-carried chain is one multiply-add.
         let y = (self.b[0] * x + self.b[1] * x1 + self.b[2] * x2 - self.a[1] * y2) - self.a[0] * y1;

@@ -16,6 +16,9 @@
 //! | [`bias`] | the bias-aware two-state filter `[ω, b_α]` |
 //! | [`guard`] | sensor-fault detection and fallback to the gyro around the rate filter |
 //! | [`biquad`], [`butterworth`], [`pt1`] | second-order sections, Butterworth design, PT1 |
+//! | [`pt_n`], [`notch`] | PT2 and PT3 (Betaflight's cutoff correction), the biquad notch (scipy's `iirnotch`) |
+//! | [`dyn_notch`], [`rpm`] | notches that track the gyro spectrum's peaks, or the motors' harmonics |
+//! | [`chain`], [`betaflight`] | filters in series; Betaflight's default gyro low-pass chain |
 //! | [`response`] | analytic gain, phase, phase delay and group delay |
 //! | [`two_axis`] | one triangle feeding one filter per axis (the paper's two-axis platform) |
 //! | [`axis`] | the axes of the platform frame |
@@ -25,16 +28,22 @@
 
 pub mod accel;
 pub mod axis;
+pub mod betaflight;
 pub mod bias;
 pub mod biquad;
 pub mod butterworth;
+pub mod chain;
+pub mod dyn_notch;
 pub mod error;
 pub mod filter;
 pub mod guard;
 pub mod kalman;
+pub mod notch;
 pub mod pt1;
+pub mod pt_n;
 pub mod real;
 pub mod response;
+pub mod rpm;
 pub mod two_axis;
 pub mod units;
 

@@ -40,6 +40,19 @@ impl<T: Real> Response<T> {
     pub fn gain_db(&self) -> T {
         T::from_f64(20.0) * self.gain.log10()
     }
+
+    /// The response of this filter followed by `next` at the same frequency: the complex
+    /// responses and gains multiply, phases and delays add.
+    pub fn then(self, next: Response<T>) -> Response<T> {
+        Response {
+            freq_hz: self.freq_hz,
+            h: self.h * next.h,
+            gain: self.gain * next.gain,
+            phase_rad: self.phase_rad + next.phase_rad,
+            phase_delay_s: self.phase_delay_s + next.phase_delay_s,
+            group_delay_s: self.group_delay_s + next.group_delay_s,
+        }
+    }
 }
 
 /// Anything with an analytic frequency response.
