@@ -11,6 +11,7 @@ pub mod convert;
 pub mod delay;
 pub mod faults;
 pub mod filter_kind;
+pub mod filter_spec;
 pub mod ieee952;
 pub mod levels;
 pub mod platform;

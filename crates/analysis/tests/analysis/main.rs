@@ -5,6 +5,7 @@
 mod array_calibrate; // calibration of an accelerometer array from still orientations
 mod array_eval; // leave-one-out evaluation on a gyro array
 mod faults; // the fault-injection table of the guarded filter
+mod filter_spec; // the one filter-spec spelling: parsing, printing, errors, the built chain
 mod noise_allan; // the Allan family against allantools, Stable32, NIST SP 1065 and R avar
 mod noise_ieee952; // IEEE-952 terms on synthetic five-term noise
 mod noise_levels; // the paper's noise level against closed forms

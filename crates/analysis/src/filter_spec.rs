@@ -1,0 +1,486 @@
+//! The one spelling of a filter on the command line: `butterworth:2:50`, `pt1:80`,
+//! `notch:220:40`, `kalman`, and chains of them, `pt1:80+notch:220:40`.
+//!
+//! # Grammar
+//!
+//! ```text
+//! spec   = stage *( "+" stage )
+//! stage  = name *( ":" number )
+//! number = decimal [ "Hz" ]          (a unit suffix is accepted on frequencies, any case)
+//! ```
+//!
+//! | stage | means |
+//! | --- | --- |
+//! | `butterworth:ORDER:CUTOFF_HZ` (`bw:…`) | Butterworth low-pass, order 1–8, −3 dB at the cutoff (scipy's `butter`) |
+//! | `pt1:CUTOFF_HZ` | Betaflight's PT1 |
+//! | `pt2:CUTOFF_HZ`, `pt3:CUTOFF_HZ` | Betaflight's PT2 / PT3 (stages at the corrected cutoff) |
+//! | `notch:CENTRE_HZ:BANDWIDTH_HZ` | notch, −3 dB bandwidth, i.e. scipy's `iirnotch(centre, Q = centre/bandwidth, fs)` |
+//! | `kalman` | the paper's Kalman filter, `R` and `Q` from the platform |
+//! | `bias-aware` | the two-state filter that removes an accelerometer bias |
+//! | `optimal` | reserved for the best estimator the sensors allow (not available yet) |
+//! | `raw` (`none`) | the gyro as it is |
+//!
+//! Stages run left to right. The chain separator is `+`, not `,`: commas separate the items of
+//! list-valued flags (several filters to compare), so `pt1:80,notch:220:40` is refused with a
+//! hint. Names are case-insensitive; blanks around `+` and `:` are ignored.
+//! [`Display`](std::fmt::Display) prints the canonical spelling, which parses back to the same
+//! spec; [`FilterSpec::summary`] the settings in words with their units, for report headers.
+
+use std::fmt;
+use std::str::FromStr;
+
+use gyroaid_core::biquad::Sos;
+use gyroaid_core::pt_n::{Pt2, Pt3};
+use gyroaid_core::pt1::Pt1;
+use gyroaid_core::{RateFilter, Response, butterworth, notch};
+
+use crate::filter_kind::FilterKind;
+
+/// One stage of a [`FilterSpec`] (module docs for the spellings). Frequencies in Hz.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Stage {
+    /// Butterworth low-pass.
+    Butterworth {
+        /// Order, 1–8.
+        order: usize,
+        /// −3 dB cutoff, Hz.
+        cutoff_hz: f64,
+    },
+    /// PT1 low-pass.
+    Pt1 {
+        /// Cutoff, Hz.
+        cutoff_hz: f64,
+    },
+    /// PT2 low-pass (Betaflight's correction).
+    Pt2 {
+        /// Cutoff, Hz.
+        cutoff_hz: f64,
+    },
+    /// PT3 low-pass (Betaflight's correction).
+    Pt3 {
+        /// Cutoff, Hz.
+        cutoff_hz: f64,
+    },
+    /// Static notch.
+    Notch {
+        /// Centre, Hz.
+        centre_hz: f64,
+        /// −3 dB bandwidth, Hz.
+        bandwidth_hz: f64,
+    },
+    /// The paper's Kalman filter.
+    Kalman,
+    /// The bias-aware Kalman filter.
+    BiasAware,
+    /// The optimal estimator (reserved).
+    Optimal,
+    /// No filter.
+    Raw,
+}
+
+impl Stage {
+    /// The family in the platform file's vocabulary, for the stages that have one there.
+    pub fn kind(&self) -> Option<FilterKind> {
+        Some(match self {
+            Stage::Butterworth { .. } => FilterKind::Butterworth,
+            Stage::Pt1 { .. } => FilterKind::Pt1,
+            Stage::Kalman => FilterKind::Kalman,
+            Stage::BiasAware => FilterKind::BiasAware,
+            Stage::Raw => FilterKind::None,
+            Stage::Pt2 { .. } | Stage::Pt3 { .. } | Stage::Notch { .. } | Stage::Optimal => {
+                return None;
+            }
+        })
+    }
+
+    /// Whether the stage reads the angular acceleration (and so needs the accelerometers).
+    pub fn uses_acceleration(&self) -> bool {
+        matches!(self, Stage::Kalman | Stage::BiasAware | Stage::Optimal)
+    }
+
+    /// The stage in words, with units (`"notch at 220 Hz, −3 dB bandwidth 40 Hz"`).
+    pub fn summary(&self) -> String {
+        match *self {
+            Stage::Butterworth { order, cutoff_hz } => {
+                format!("Butterworth low-pass, order {order}, cutoff {cutoff_hz} Hz")
+            }
+            Stage::Pt1 { cutoff_hz } => format!("PT1 low-pass, cutoff {cutoff_hz} Hz"),
+            Stage::Pt2 { cutoff_hz } => format!("PT2 low-pass, cutoff {cutoff_hz} Hz"),
+            Stage::Pt3 { cutoff_hz } => format!("PT3 low-pass, cutoff {cutoff_hz} Hz"),
+            Stage::Notch {
+                centre_hz,
+                bandwidth_hz,
+            } => format!("notch at {centre_hz} Hz, −3 dB bandwidth {bandwidth_hz} Hz"),
+            Stage::Kalman => "Kalman filter (R, Q from the platform)".into(),
+            Stage::BiasAware => "bias-aware Kalman filter (R, Q from the platform)".into(),
+            Stage::Optimal => "optimal estimator".into(),
+            Stage::Raw => "raw gyro".into(),
+        }
+    }
+}
+
+impl fmt::Display for Stage {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match *self {
+            Stage::Butterworth { order, cutoff_hz } => write!(f, "butterworth:{order}:{cutoff_hz}"),
+            Stage::Pt1 { cutoff_hz } => write!(f, "pt1:{cutoff_hz}"),
+            Stage::Pt2 { cutoff_hz } => write!(f, "pt2:{cutoff_hz}"),
+            Stage::Pt3 { cutoff_hz } => write!(f, "pt3:{cutoff_hz}"),
+            Stage::Notch {
+                centre_hz,
+                bandwidth_hz,
+            } => write!(f, "notch:{centre_hz}:{bandwidth_hz}"),
+            Stage::Kalman => f.write_str("kalman"),
+            Stage::BiasAware => f.write_str("bias-aware"),
+            Stage::Optimal => f.write_str("optimal"),
+            Stage::Raw => f.write_str("raw"),
+        }
+    }
+}
+
+/// A filter spec: one or more stages run left to right.
+#[derive(Clone, Debug, PartialEq)]
+pub struct FilterSpec {
+    stages: Vec<Stage>,
+}
+
+/// What is wrong with a filter spec; every message quotes the spec and the bad stage.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum FilterSpecError {
+    /// The spec, or one stage of a chain, is empty.
+    #[error("filter spec {spec:?}: stage {index} is empty; {HINT}")]
+    EmptyStage {
+        /// The whole spec.
+        spec: String,
+        /// 1-based stage number.
+        index: usize,
+    },
+    /// A comma where a chain needs `+`.
+    #[error("filter spec {spec:?}: chain stages with `+`, not `,` (e.g. pt1:80+notch:220:40)")]
+    Comma {
+        /// The whole spec.
+        spec: String,
+    },
+    /// A stage name that is not a filter.
+    #[error("filter spec {spec:?}: stage {index} {stage:?}: unknown filter {name:?}; {HINT}")]
+    UnknownFilter {
+        /// The whole spec.
+        spec: String,
+        /// 1-based stage number.
+        index: usize,
+        /// The stage as written.
+        stage: String,
+        /// Its name.
+        name: String,
+    },
+    /// The wrong number of values after a name.
+    #[error("filter spec {spec:?}: stage {index} {stage:?}: expected {expected}")]
+    Arity {
+        /// The whole spec.
+        spec: String,
+        /// 1-based stage number.
+        index: usize,
+        /// The stage as written.
+        stage: String,
+        /// The form it takes.
+        expected: &'static str,
+    },
+    /// A value that is not a number of the right kind.
+    #[error("filter spec {spec:?}: stage {index} {stage:?}: {field} {text:?} {why}")]
+    BadValue {
+        /// The whole spec.
+        spec: String,
+        /// 1-based stage number.
+        index: usize,
+        /// The stage as written.
+        stage: String,
+        /// Which value (`"cutoff_hz"`).
+        field: &'static str,
+        /// The value as written.
+        text: String,
+        /// What it must be.
+        why: &'static str,
+    },
+    /// A valid stage the caller cannot build (needs a platform, not implemented, not for this
+    /// sample rate).
+    #[error("filter {stage}: {why}")]
+    CannotBuild {
+        /// The stage, canonical spelling.
+        stage: String,
+        /// Why.
+        why: String,
+    },
+}
+
+const HINT: &str = "filters are butterworth:ORDER:CUTOFF_HZ, pt1:CUTOFF_HZ, pt2:CUTOFF_HZ, \
+                    pt3:CUTOFF_HZ, notch:CENTRE_HZ:BANDWIDTH_HZ, kalman, bias-aware, optimal, raw, \
+                    chained with +";
+
+impl FilterSpec {
+    /// A spec of the given stages (at least one).
+    pub fn new(stages: Vec<Stage>) -> Option<Self> {
+        (!stages.is_empty()).then_some(Self { stages })
+    }
+
+    /// The stages, first applied first.
+    pub fn stages(&self) -> &[Stage] {
+        &self.stages
+    }
+
+    /// Whether some stage reads the angular acceleration.
+    pub fn uses_acceleration(&self) -> bool {
+        self.stages.iter().any(Stage::uses_acceleration)
+    }
+
+    /// The settings in words with units, stages joined by `, then `.
+    pub fn summary(&self) -> String {
+        let parts: Vec<String> = self.stages.iter().map(Stage::summary).collect();
+        parts.join(", then ")
+    }
+
+    /// Builds the chain of gyro-only stages for `sample_rate_hz`. The Kalman stages need the
+    /// accelerometers and the platform's noise (they are built through
+    /// [`rate_filter`](crate::rate_filter)); `optimal` is not available yet; a frequency at or
+    /// above Nyquist is refused with the core's message, which names the parameter.
+    pub fn build_gyro(&self, sample_rate_hz: f64) -> Result<GyroChain, FilterSpecError> {
+        let mut stages = Vec::with_capacity(self.stages.len());
+        for stage in &self.stages {
+            let refuse = |why: String| FilterSpecError::CannotBuild {
+                stage: stage.to_string(),
+                why,
+            };
+            let core = |e: gyroaid_core::Error| refuse(format!("{e} at {sample_rate_hz} Hz"));
+            stages.push(match *stage {
+                Stage::Butterworth { order, cutoff_hz } => GyroStage::Sos(
+                    butterworth::lowpass(order, cutoff_hz, sample_rate_hz).map_err(core)?,
+                ),
+                Stage::Notch {
+                    centre_hz,
+                    bandwidth_hz,
+                } => GyroStage::Sos(
+                    notch::design(centre_hz, bandwidth_hz, sample_rate_hz).map_err(core)?,
+                ),
+                Stage::Pt1 { cutoff_hz } => {
+                    GyroStage::Pt1(Pt1::new(cutoff_hz, sample_rate_hz).map_err(core)?)
+                }
+                Stage::Pt2 { cutoff_hz } => {
+                    GyroStage::Pt2(Pt2::new(cutoff_hz, sample_rate_hz).map_err(core)?)
+                }
+                Stage::Pt3 { cutoff_hz } => {
+                    GyroStage::Pt3(Pt3::new(cutoff_hz, sample_rate_hz).map_err(core)?)
+                }
+                Stage::Raw => continue,
+                Stage::Kalman | Stage::BiasAware => {
+                    return Err(refuse(
+                        "reads the accelerometers and the platform's noise levels; it is not a \
+                         gyro-only stage"
+                            .into(),
+                    ));
+                }
+                Stage::Optimal => {
+                    return Err(refuse("the optimal estimator is not available yet".into()));
+                }
+            });
+        }
+        Ok(GyroChain {
+            stages,
+            sample_rate_hz,
+        })
+    }
+}
+
+impl fmt::Display for FilterSpec {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        for (i, s) in self.stages.iter().enumerate() {
+            if i > 0 {
+                f.write_str("+")?;
+            }
+            write!(f, "{s}")?;
+        }
+        Ok(())
+    }
+}
+
+impl FromStr for FilterSpec {
+    type Err = FilterSpecError;
+
+    fn from_str(spec: &str) -> Result<Self, FilterSpecError> {
+        if spec.contains(',') {
+            return Err(FilterSpecError::Comma { spec: spec.into() });
+        }
+        let stages = spec
+            .split('+')
+            .enumerate()
+            .map(|(i, stage)| parse_stage(spec, i + 1, stage.trim()))
+            .collect::<Result<Vec<_>, _>>()?;
+        Ok(Self { stages })
+    }
+}
+
+fn parse_stage(spec: &str, index: usize, stage: &str) -> Result<Stage, FilterSpecError> {
+    if stage.is_empty() {
+        return Err(FilterSpecError::EmptyStage {
+            spec: spec.into(),
+            index,
+        });
+    }
+    let parts: Vec<&str> = stage.split(':').map(str::trim).collect();
+    let name = parts[0].to_ascii_lowercase();
+    let args = &parts[1..];
+    let arity = |expected: &'static str| FilterSpecError::Arity {
+        spec: spec.into(),
+        index,
+        stage: stage.into(),
+        expected,
+    };
+    let bad = |field: &'static str, text: &str, why: &'static str| FilterSpecError::BadValue {
+        spec: spec.into(),
+        index,
+        stage: stage.into(),
+        field,
+        text: text.into(),
+        why,
+    };
+    let hz = |field: &'static str, text: &str| -> Result<f64, FilterSpecError> {
+        let digits = text
+            .len()
+            .checked_sub(2)
+            .filter(|&n| text.is_char_boundary(n) && text[n..].eq_ignore_ascii_case("hz"))
+            .map_or(text, |n| text[..n].trim_end());
+        digits
+            .parse::<f64>()
+            .ok()
+            .filter(|v| v.is_finite() && *v > 0.0)
+            .ok_or_else(|| bad(field, text, "is not a positive number of Hz"))
+    };
+    let bare = |stage: Stage, form: &'static str| {
+        if args.is_empty() {
+            Ok(stage)
+        } else {
+            Err(arity(form))
+        }
+    };
+    match name.as_str() {
+        "butterworth" | "bw" => {
+            let [order, cutoff] = args else {
+                return Err(arity("butterworth:ORDER:CUTOFF_HZ (e.g. butterworth:2:50)"));
+            };
+            let order = order
+                .parse::<usize>()
+                .ok()
+                .filter(|o| (1..=butterworth::MAX_ORDER).contains(o))
+                .ok_or_else(|| bad("order", order, "must be an integer from 1 to 8"))?;
+            Ok(Stage::Butterworth {
+                order,
+                cutoff_hz: hz("cutoff_hz", cutoff)?,
+            })
+        }
+        "pt1" | "pt2" | "pt3" => {
+            let [cutoff] = args else {
+                return Err(arity(match name.as_str() {
+                    "pt1" => "pt1:CUTOFF_HZ (e.g. pt1:80)",
+                    "pt2" => "pt2:CUTOFF_HZ (e.g. pt2:80)",
+                    _ => "pt3:CUTOFF_HZ (e.g. pt3:80)",
+                }));
+            };
+            let cutoff_hz = hz("cutoff_hz", cutoff)?;
+            Ok(match name.as_str() {
+                "pt1" => Stage::Pt1 { cutoff_hz },
+                "pt2" => Stage::Pt2 { cutoff_hz },
+                _ => Stage::Pt3 { cutoff_hz },
+            })
+        }
+        "notch" => {
+            let [centre, bandwidth] = args else {
+                return Err(arity(
+                    "notch:CENTRE_HZ:BANDWIDTH_HZ, the −3 dB bandwidth (e.g. notch:220:40)",
+                ));
+            };
+            Ok(Stage::Notch {
+                centre_hz: hz("centre_hz", centre)?,
+                bandwidth_hz: hz("bandwidth_hz", bandwidth)?,
+            })
+        }
+        "kalman" => bare(Stage::Kalman, "kalman without values (R and Q come from the platform)"),
+        "bias-aware" | "bias_aware" => bare(Stage::BiasAware, "bias-aware without values"),
+        "optimal" => bare(Stage::Optimal, "optimal without values"),
+        "raw" | "none" => bare(Stage::Raw, "raw without values"),
+        _ => Err(FilterSpecError::UnknownFilter {
+            spec: spec.into(),
+            index,
+            stage: stage.into(),
+            name: parts[0].into(),
+        }),
+    }
+}
+
+/// A built gyro-only stage.
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum GyroStage {
+    Sos(Sos<f64>),
+    Pt1(Pt1<f64>),
+    Pt2(Pt2<f64>),
+    Pt3(Pt3<f64>),
+}
+
+/// Evaluates `$body` with `$f` bound to the core filter inside a [`GyroStage`].
+macro_rules! each_stage {
+    ($stage:expr, $f:ident => $body:expr) => {
+        match $stage {
+            GyroStage::Sos($f) => $body,
+            GyroStage::Pt1($f) => $body,
+            GyroStage::Pt2($f) => $body,
+            GyroStage::Pt3($f) => $body,
+        }
+    };
+}
+
+/// The gyro-only stages of a spec, built for one sample rate ([`FilterSpec::build_gyro`]).
+#[derive(Clone, Debug, PartialEq)]
+pub struct GyroChain {
+    stages: Vec<GyroStage>,
+    sample_rate_hz: f64,
+}
+
+impl GyroChain {
+    /// The sample rate the chain was built for, Hz.
+    pub fn sample_rate_hz(&self) -> f64 {
+        self.sample_rate_hz
+    }
+
+    /// Filters a record, rad/s in and out, every stage started at the first finite sample (no
+    /// start-up transient). A missing (NaN) sample comes out NaN and leaves the stages as they
+    /// were, so the output keeps the input's gaps.
+    pub fn run(&self, gyro_rad_s: &[f64]) -> Vec<f64> {
+        let mut out = gyro_rad_s.to_vec();
+        let first = gyro_rad_s
+            .iter()
+            .copied()
+            .find(|v| v.is_finite())
+            .unwrap_or(0.0);
+        for stage in &self.stages {
+            each_stage!(stage, f => {
+                let mut state = f.start(first);
+                let input = out.clone();
+                f.step_slice(&mut state, &input, &[], &mut out);
+            });
+        }
+        out
+    }
+
+    /// The analytic response of the chain at `freq_hz` (responses multiplied, delays added).
+    pub fn response(&self, freq_hz: f64) -> Response<f64> {
+        let mut r = Response {
+            freq_hz,
+            h: num_complex::Complex::new(1.0, 0.0),
+            gain: 1.0,
+            phase_rad: 0.0,
+            phase_delay_s: 0.0,
+            group_delay_s: 0.0,
+        };
+        for stage in &self.stages {
+            r = r.then(each_stage!(stage, f => f.gyro_response(freq_hz)));
+        }
+        r
+    }
+}
