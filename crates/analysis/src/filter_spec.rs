@@ -401,7 +401,10 @@ fn parse_stage(spec: &str, index: usize, stage: &str) -> Result<Stage, FilterSpe
                 bandwidth_hz: hz("bandwidth_hz", bandwidth)?,
             })
         }
-        "kalman" => bare(Stage::Kalman, "kalman without values (R and Q come from the platform)"),
+        "kalman" => bare(
+            Stage::Kalman,
+            "kalman without values (R and Q come from the platform)",
+        ),
         "bias-aware" | "bias_aware" => bare(Stage::BiasAware, "bias-aware without values"),
         "optimal" => bare(Stage::Optimal, "optimal without values"),
         "raw" | "none" => bare(Stage::Raw, "raw without values"),

@@ -22,3 +22,4 @@ pub mod reproduce;
 pub mod sim;
 pub mod stabilize;
 mod vec3;
+pub mod views;

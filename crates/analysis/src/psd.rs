@@ -85,7 +85,7 @@ pub enum PsdError {
 /// With `θ_n = 2πn/N` for `n = 0..N`: Hann `0.5 − 0.5 cos θ`, Hamming `0.54 − 0.46 cos θ`,
 /// Blackman `0.42 − 0.5 cos θ + 0.08 cos 2θ`, flat-top (SciPy's `flattop`, five terms
 /// `0.21557895, 0.41663158, 0.277263158, 0.083578947, 0.006947368` with alternating signs),
-/// Bartlett `1 − |2n/N − 1|`, boxcar `1`.
+/// Bartlett `1 − |2n/N − 1|`, boxcar `1`, Tukey (cosine tapers over `α/2` of each end).
 #[derive(Clone, Debug, PartialEq, Serialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Window {
@@ -101,6 +101,9 @@ pub enum Window {
     Bartlett,
     /// Rectangular (SciPy `boxcar`).
     Boxcar,
+    /// Tukey with taper fraction `alpha` (SciPy `('tukey', alpha)`; 0.25 is the default of
+    /// `scipy.signal.spectrogram`).
+    Tukey(f64),
     /// Explicit window values, one per segment sample.
     Custom(Vec<f64>),
 }
@@ -155,6 +158,7 @@ impl Window {
                 })
                 .collect(),
             Window::Boxcar => vec![1.0; n],
+            Window::Tukey(alpha) => tukey_periodic(n, *alpha),
             Window::Custom(v) => {
                 if v.len() != n {
                     return Err(PsdError::WindowLength {
@@ -390,6 +394,103 @@ fn median_bias(n: usize) -> f64 {
     b
 }
 
+/// The periodograms of the segments of one record: detrend, window, zero-pad, FFT, scale and
+/// fold to one side, as Welch's method and the spectrogram share them.
+pub(crate) struct SegmentPsd<'a> {
+    x: &'a [f64],
+    window: &'a [f64],
+    nperseg: usize,
+    step: usize,
+    detrend: Detrend,
+    scale: f64,
+    fold: Vec<f64>,
+    fft: std::sync::Arc<dyn realfft::RealToComplex<f64>>,
+    pub(crate) nbins: usize,
+    pub(crate) sum_w: f64,
+    pub(crate) sum_w2: f64,
+}
+
+/// The work buffers of one thread of [`SegmentPsd`].
+pub(crate) struct SegmentBuffers {
+    input: Vec<f64>,
+    spectrum: Vec<realfft::num_complex::Complex<f64>>,
+    scratch: Vec<realfft::num_complex::Complex<f64>>,
+}
+
+impl<'a> SegmentPsd<'a> {
+    #[allow(clippy::too_many_arguments)]
+    pub(crate) fn new(
+        x: &'a [f64],
+        sample_rate_hz: f64,
+        window: &'a [f64],
+        nperseg: usize,
+        noverlap: usize,
+        nfft: usize,
+        detrend: Detrend,
+        scaling: Scaling,
+    ) -> Result<Self, PsdError> {
+        let sum_w: f64 = window.iter().sum();
+        let sum_w2: f64 = window.iter().map(|w| w * w).sum();
+        let scale = match scaling {
+            Scaling::Density => 1.0 / (sample_rate_hz * sum_w2),
+            Scaling::Spectrum => 1.0 / (sum_w * sum_w),
+        };
+        if !scale.is_finite() || sum_w2 == 0.0 {
+            return Err(PsdError::DegenerateWindow);
+        }
+        let nbins = nfft / 2 + 1;
+        // One-sided doubling factors.
+        let mut fold = vec![2.0; nbins];
+        fold[0] = 1.0;
+        if nfft % 2 == 0 {
+            fold[nbins - 1] = 1.0;
+        }
+        Ok(Self {
+            x,
+            window,
+            nperseg,
+            step: nperseg - noverlap,
+            detrend,
+            scale,
+            fold,
+            fft: RealFftPlanner::<f64>::new().plan_fft_forward(nfft),
+            nbins,
+            sum_w,
+            sum_w2,
+        })
+    }
+
+    /// The samples of segment `k`.
+    pub(crate) fn samples(&self, k: usize) -> &'a [f64] {
+        &self.x[k * self.step..k * self.step + self.nperseg]
+    }
+
+    pub(crate) fn buffers(&self) -> SegmentBuffers {
+        SegmentBuffers {
+            input: self.fft.make_input_vec(),
+            spectrum: self.fft.make_output_vec(),
+            scratch: self.fft.make_scratch_vec(),
+        }
+    }
+
+    /// The periodogram of segment `k` into `out` (`nbins` long).
+    pub(crate) fn power(&self, k: usize, b: &mut SegmentBuffers, out: &mut [f64]) {
+        let n = self.nperseg;
+        b.input[..n].copy_from_slice(self.samples(k));
+        detrend_in_place(&mut b.input[..n], self.detrend);
+        for (v, w) in b.input[..n].iter_mut().zip(self.window) {
+            *v *= w;
+        }
+        b.input[n..].fill(0.0);
+        self.fft
+            .process_with_scratch(&mut b.input, &mut b.spectrum, &mut b.scratch)
+            .expect("buffer sizes match the plan");
+        for ((o, c), f) in out.iter_mut().zip(&b.spectrum).zip(&self.fold) {
+            *o = c.norm_sqr() * self.scale * f;
+        }
+    }
+}
+
 #[allow(clippy::too_many_arguments)]
 fn estimate(
     x: &[f64],
@@ -402,54 +503,18 @@ fn estimate(
     cfg: &WelchConfig,
     progress: &dyn Progress,
 ) -> Result<Spectrum, PsdError> {
-    let sum_w: f64 = window.iter().sum();
-    let sum_w2: f64 = window.iter().map(|w| w * w).sum();
-    let scale = match cfg.scaling {
-        Scaling::Density => 1.0 / (sample_rate_hz * sum_w2),
-        Scaling::Spectrum => 1.0 / (sum_w * sum_w),
-    };
-    if !scale.is_finite() || sum_w2 == 0.0 {
-        return Err(PsdError::DegenerateWindow);
-    }
-    let nbins = nfft / 2 + 1;
-    let step = nperseg - noverlap;
-    let fft = RealFftPlanner::<f64>::new().plan_fft_forward(nfft);
+    let seg = SegmentPsd::new(
+        x,
+        sample_rate_hz,
+        window,
+        nperseg,
+        noverlap,
+        nfft,
+        cfg.detrend,
+        cfg.scaling,
+    )?;
+    let nbins = seg.nbins;
     progress.start(segments as u64, "welch");
-
-    // One-sided doubling factors.
-    let mut fold = vec![2.0; nbins];
-    fold[0] = 1.0;
-    if nfft % 2 == 0 {
-        fold[nbins - 1] = 1.0;
-    }
-
-    // Periodogram of segment `k` into `out` (length nbins), using the given buffers.
-    let segment_power = |k: usize,
-                         inbuf: &mut Vec<f64>,
-                         spec: &mut Vec<realfft::num_complex::Complex<f64>>,
-                         scratch: &mut Vec<realfft::num_complex::Complex<f64>>,
-                         out: &mut [f64]| {
-        let seg = &x[k * step..k * step + nperseg];
-        inbuf[..nperseg].copy_from_slice(seg);
-        detrend_in_place(&mut inbuf[..nperseg], cfg.detrend);
-        for (v, w) in inbuf[..nperseg].iter_mut().zip(window) {
-            *v *= w;
-        }
-        inbuf[nperseg..].fill(0.0);
-        fft.process_with_scratch(inbuf, spec, scratch)
-            .expect("buffer sizes match the plan");
-        for ((o, c), f) in out.iter_mut().zip(spec.iter()).zip(&fold) {
-            *o = c.norm_sqr() * scale * f;
-        }
-    };
-    let make_buffers = || {
-        (
-            fft.make_input_vec(),
-            fft.make_output_vec(),
-            fft.make_scratch_vec(),
-            vec![0.0; nbins],
-        )
-    };
 
     let power = match cfg.average {
         Average::Mean => {
@@ -460,11 +525,12 @@ fn estimate(
                 .into_par_iter()
                 .step_by(chunk)
                 .map(|start| {
-                    let (mut inbuf, mut spec, mut scratch, mut out) = make_buffers();
+                    let mut buffers = seg.buffers();
+                    let mut out = vec![0.0; nbins];
                     let mut acc = vec![0.0; nbins];
                     let end = (start + chunk).min(segments);
                     for k in start..end {
-                        segment_power(k, &mut inbuf, &mut spec, &mut scratch, &mut out);
+                        seg.power(k, &mut buffers, &mut out);
                         for (a, o) in acc.iter_mut().zip(&out) {
                             *a += o;
                         }
@@ -486,9 +552,9 @@ fn estimate(
         Average::Median => {
             let mut all = vec![0.0; segments * nbins];
             all.par_chunks_mut(nbins).enumerate().for_each_init(
-                make_buffers,
-                |(inbuf, spec, scratch, _), (k, out)| {
-                    segment_power(k, inbuf, spec, scratch, out);
+                || seg.buffers(),
+                |buffers, (k, out)| {
+                    seg.power(k, buffers, out);
                     progress.advance(1);
                 },
             );
@@ -517,8 +583,39 @@ fn estimate(
         noverlap,
         nfft,
         segments,
-        enbw_hz: sample_rate_hz * sum_w2 / (sum_w * sum_w),
+        enbw_hz: sample_rate_hz * seg.sum_w2 / (seg.sum_w * seg.sum_w),
     })
+}
+
+/// SciPy's `tukey(n, alpha, sym=False)`: the symmetric window of `n + 1` points without its
+/// last. Cosine tapers over `alpha/2` of the window at each end; `alpha ≤ 0` is the boxcar,
+/// `alpha ≥ 1` the Hann window.
+fn tukey_periodic(n: usize, alpha: f64) -> Vec<f64> {
+    if alpha.is_nan() || alpha <= 0.0 {
+        return vec![1.0; n];
+    }
+    let m = n + 1;
+    let last = (m - 1) as f64;
+    if alpha >= 1.0 {
+        let pi = std::f64::consts::PI;
+        return (0..n)
+            .map(|k| 0.5 - 0.5 * (2.0 * pi * k as f64 / last).cos())
+            .collect();
+    }
+    let width = (alpha * last / 2.0).floor() as usize;
+    let pi = std::f64::consts::PI;
+    (0..n)
+        .map(|k| {
+            let kf = k as f64;
+            if k <= width {
+                0.5 * (1.0 + (pi * (-1.0 + 2.0 * kf / alpha / last)).cos())
+            } else if k < m - width - 1 {
+                1.0
+            } else {
+                0.5 * (1.0 + (pi * (-2.0 / alpha + 1.0 + 2.0 * kf / alpha / last)).cos())
+            }
+        })
+        .collect()
 }
 
 /// Median as numpy: mean of the two middle values for an even count.

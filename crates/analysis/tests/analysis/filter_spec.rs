@@ -51,15 +51,27 @@ fn spellings_parse_and_print_back_canonically() {
 fn errors_quote_the_spec_and_name_the_bad_part() {
     let message = |s: &str| parse(s).unwrap_err().to_string();
     let cases: [(&str, &[&str]); 9] = [
-        ("notch:220", &["stage 1 \"notch:220\"", "notch:CENTRE_HZ:BANDWIDTH_HZ"]),
-        ("pt1:80+pt1:-5", &["stage 2 \"pt1:-5\"", "cutoff_hz \"-5\"", "positive"]),
+        (
+            "notch:220",
+            &["stage 1 \"notch:220\"", "notch:CENTRE_HZ:BANDWIDTH_HZ"],
+        ),
+        (
+            "pt1:80+pt1:-5",
+            &["stage 2 \"pt1:-5\"", "cutoff_hz \"-5\"", "positive"],
+        ),
         ("butterworth:9:50", &["order \"9\"", "1 to 8"]),
         ("butterworth:2:fast", &["cutoff_hz \"fast\""]),
-        ("lowpass:50", &["unknown filter \"lowpass\"", "butterworth:ORDER:CUTOFF_HZ"]),
+        (
+            "lowpass:50",
+            &["unknown filter \"lowpass\"", "butterworth:ORDER:CUTOFF_HZ"],
+        ),
         ("pt1:80,notch:220:40", &["`+`, not `,`"]),
         ("pt1:80+", &["stage 2 is empty"]),
         ("", &["stage 1 is empty"]),
-        ("kalman:3", &["stage 1 \"kalman:3\"", "R and Q come from the platform"]),
+        (
+            "kalman:3",
+            &["stage 1 \"kalman:3\"", "R and Q come from the platform"],
+        ),
     ];
     for (spec, parts) in cases {
         let m = message(spec);
@@ -80,7 +92,10 @@ fn errors_quote_the_spec_and_name_the_bad_part() {
 #[test]
 fn built_chain_is_the_core_filters_in_series() {
     let fs = 1000.0;
-    let chain = parse("pt1:80+notch:220:40").unwrap().build_gyro(fs).unwrap();
+    let chain = parse("pt1:80+notch:220:40")
+        .unwrap()
+        .build_gyro(fs)
+        .unwrap();
     let pt1 = Pt1::<f64>::new(80.0, fs).unwrap();
     let notch = notch::design::<f64>(220.0, 40.0, fs).unwrap();
     let x: Vec<f64> = (0..2000)
@@ -114,7 +129,10 @@ fn built_chain_is_the_core_filters_in_series() {
 fn build_refuses_what_it_cannot_run() {
     let why = |s: &str, fs: f64| parse(s).unwrap().build_gyro(fs).unwrap_err().to_string();
     let m = why("pt1:80+notch:600:40", 1000.0);
-    assert!(m.starts_with("filter notch:600:40:") && m.contains("centre_hz"), "{m}");
+    assert!(
+        m.starts_with("filter notch:600:40:") && m.contains("centre_hz"),
+        "{m}"
+    );
     assert!(why("pt2:500", 1000.0).contains("Nyquist"));
     assert!(why("optimal", 1000.0).contains("not available yet"));
     assert!(why("kalman", 1000.0).contains("accelerometers"));

@@ -16,6 +16,7 @@ mod sim_noise; // the sensor noise models' spectra and Allan deviations
 mod sim_platform; // platform files: validation, units, the default platform
 mod stabilize_fig10; // the paper's Fig. 10 comparison
 mod stabilize_loop; // the stabilization loop: simulated against analytic
+mod views; // spectrogram and throttle map against scipy, the busiest window against brute force
 
 use gyroaid_analysis::calibrate::ArrayRecord;
 use gyroaid_analysis::platform::Platform;
