@@ -1,6 +1,7 @@
 //! Throughput of the core filters, one channel on one core: ns/sample and samples/s
 //! (criterion prints the throughput in elements/s). Targets (issue 2): ≥ 4e8 samples/s for the
 //! steady-state filter, ≥ 2e8 for the time-varying one, ≥ 3e8 for a 2nd-order Butterworth.
+//! The flight-controller filters (notch, PT3, dynamic notch, RPM notches) run in f32 at 8 kHz.
 //!
 //! Run: `cargo bench -p gyroaid-core --bench filters`.
 #![allow(missing_docs)] // criterion_group! generates undocumented items
@@ -128,6 +129,44 @@ fn bench(c: &mut Criterion) {
     g.bench_function(BenchmarkId::new("butterworth2", "f32"), |b| {
         let mut s = SosState::new();
         b.iter(|| bw32.process_slice(&mut s, black_box(&gyro32), &mut out32))
+    });
+
+    // The flight-controller filters at 8 kHz, f32 as in firmware, sample by sample.
+    let fs = 8000.0;
+    let notch32 = gyroaid_core::notch::design::<f32>(220.0, 40.0, fs).unwrap();
+    g.bench_function(BenchmarkId::new("notch", "f32"), |b| {
+        let mut s = notch32.start(0.0);
+        b.iter(|| notch32.step_slice(&mut s, black_box(&gyro32), &[], &mut out32))
+    });
+    let pt3 = gyroaid_core::pt_n::Pt3::<f32>::new(100.0, fs).unwrap();
+    g.bench_function(BenchmarkId::new("pt3", "f32"), |b| {
+        let mut s = pt3.start(0.0);
+        b.iter(|| pt3.step_slice(&mut s, black_box(&gyro32), &[], &mut out32))
+    });
+    let dynamic = gyroaid_core::dyn_notch::DynamicNotch::<f32, 72, 3>::new(
+        gyroaid_core::dyn_notch::DynamicNotchConfig::betaflight(fs),
+    )
+    .unwrap();
+    g.bench_function(BenchmarkId::new("dynamic_notch_72x3", "f32"), |b| {
+        let mut s = dynamic.start(0.0);
+        b.iter(|| dynamic.step_slice(&mut s, black_box(&gyro32), &[], &mut out32))
+    });
+    let rpm = gyroaid_core::rpm::RpmNotch::<f32, 4, 3>::new(
+        gyroaid_core::rpm::RpmNotchConfig::betaflight(fs),
+    )
+    .unwrap();
+    g.bench_function(BenchmarkId::new("rpm_notch_4x3", "f32"), |b| {
+        let mut s = rpm.start(0.0);
+        b.iter(|| {
+            for i in 0..N {
+                let m = 200.0 + 1e4 * accel32[i].abs();
+                out32[i] = rpm.step_rpm(
+                    &mut s,
+                    black_box(gyro32[i]),
+                    &[m, m + 3.0, m + 7.0, m + 11.0],
+                );
+            }
+        })
     });
 
     let tri = Triangle::<f64>::new(0.1, 0.1).unwrap();

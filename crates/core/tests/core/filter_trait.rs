@@ -7,10 +7,15 @@ use gyroaid_core::FrequencyResponse;
 use gyroaid_core::bias::{BiasAwareConfig, BiasAwareKalman};
 use gyroaid_core::biquad::Sos;
 use gyroaid_core::butterworth;
+use gyroaid_core::chain::Chain;
+use gyroaid_core::dyn_notch::{DynamicNotch, DynamicNotchConfig};
 use gyroaid_core::filter::{PassThrough, RateFilter, crossover_hz};
 use gyroaid_core::guard::{GuardConfig, GuardedRate};
 use gyroaid_core::kalman::{RateKalman, RateKalmanConfig, SteadyStateRate};
+use gyroaid_core::notch;
+use gyroaid_core::pt_n::{Pt2, Pt3};
 use gyroaid_core::pt1::Pt1;
+use gyroaid_core::rpm::{RpmNotch, RpmNotchConfig};
 use gyroaid_core::units::{RAD_PER_DEG, STANDARD_GRAVITY_M_S2};
 use gyroaid_testkit::close::{assert_close, rel};
 use num_complex::Complex;
@@ -202,6 +207,28 @@ fn every_core_filter_keeps_the_interface() {
         &PassThrough::<f64>::new(FS_HZ).unwrap(),
         0.0,
     );
+    // The flight-controller filters.
+    check_filter("PT2", &Pt2::<f64>::new(60.0, FS_HZ).unwrap(), 0.0);
+    check_filter("PT3", &Pt3::<f64>::new(60.0, FS_HZ).unwrap(), 0.0);
+    let notch = notch::design::<f64>(120.0, 30.0, FS_HZ).unwrap();
+    check_filter("notch", &notch, 0.0);
+    let dynamic = DynamicNotchConfig {
+        min_hz: 40.0,
+        max_hz: 300.0,
+        ..DynamicNotchConfig::betaflight(FS_HZ)
+    };
+    check_filter(
+        "dynamic notch",
+        &DynamicNotch::<f64, 32, 3>::new(dynamic).unwrap(),
+        0.0,
+    );
+    check_filter(
+        "RPM notches",
+        &RpmNotch::<f64, 4, 3>::new(RpmNotchConfig::betaflight(FS_HZ)).unwrap(),
+        0.0,
+    );
+    let chain = Chain::new(Pt1::<f64>::new(90.0, FS_HZ).unwrap(), notch).unwrap();
+    check_filter("PT1 + notch", &chain, 0.0);
 }
 
 #[test]
