@@ -140,7 +140,7 @@ impl<T: Real, const W: usize, const M: usize> DynamicNotch<T, W, M> {
         let resolution_hz = fs / decimation / W as f64;
         let start_bin = (num_traits::Float::round(min_hz / resolution_hz) as usize).max(1);
         let end_bin = (num_traits::Float::round(max_hz / resolution_hz) as usize).min(W / 2 - 1);
-        if end_bin < start_bin + 2 {
+        if end_bin < start_bin.saturating_add(2) {
             return Err(Error::OutOfRange {
                 parameter: "max_hz",
                 value: max_hz,

@@ -23,6 +23,10 @@
 //! | [`GuardedRate`](crate::guard::GuardedRate) | the Kalman filter, or the gyro (optionally through a PT1) while the accelerometers are out | yes | `K` |
 //! | [`Sos`](crate::biquad::Sos) | per section `y = b0 x + b1 x₁ + b2 x₂ − a1 y₁ − a2 y₂` | no | — |
 //! | [`Pt1`](crate::pt1::Pt1) | `y_k = y_{k−1} + k (z_k − y_{k−1})` | no | — |
+//! | [`PtN`](crate::pt_n::PtN) (PT2, PT3) | `N` PT1 stages at Betaflight's corrected cutoff | no | — |
+//! | [`DynamicNotch`](crate::dyn_notch::DynamicNotch) | notches retuned to the spectrum's peaks | no | — |
+//! | [`RpmNotch`](crate::rpm::RpmNotch) | notches at motor harmonics, `y = w·notch(x) + (1 − w)·x` | no | — |
+//! | [`Chain`](crate::chain::Chain) | `B(A(z))` | either stage | — |
 //! | [`PassThrough`] | `y_k = z_k` | no | — |
 //!
 //! Code that takes any of them is generic over the trait:

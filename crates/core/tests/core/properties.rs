@@ -6,7 +6,8 @@
 //! - Unit DC gain of every low-pass (Butterworth, PT1, the Kalman gyro path).
 //! - Bounded output for bounded input (BIBO) of the Butterworth cascade.
 //! - The array solver is invariant under a rotation of the whole layout (α rotates with it).
-//! - Constructors never panic on arbitrary parameters; they return an error or a working filter.
+//! - Constructors never panic on arbitrary parameters; they return an error or a working filter
+//!   (the flight-controller filters also step arbitrary samples without panicking).
 
 use gyroaid_core::FrequencyResponse;
 use gyroaid_core::accel::{AccelArray, AccelMount};
@@ -178,6 +179,33 @@ proptest! {
         }
         let e: Result<AccelArray<f64, 4>, Error> = AccelArray::new(&[], &[Axis::X]);
         prop_assert!(e.is_err());
+    }
+
+    #[test]
+    fn fc_filters_never_panic(
+        fs in prop::num::f64::ANY,
+        a in prop::num::f64::ANY,
+        b in prop::num::f64::ANY,
+        q in prop::num::f64::ANY,
+        x in prop::num::f32::ANY,
+    ) {
+        use gyroaid_core::RateFilter;
+        let _ = gyroaid_core::notch::design::<f32>(a, b, fs).map(|f| f.step(&mut f.start(0.0), x, 0.0));
+        let _ = gyroaid_core::pt_n::Pt3::<f32>::new(a, fs).map(|f| f.step(&mut f.start(0.0), x, 0.0));
+        let dynamic = gyroaid_core::dyn_notch::DynamicNotchConfig { sample_rate_hz: fs, min_hz: a, max_hz: b, q };
+        if let Ok(f) = gyroaid_core::dyn_notch::DynamicNotch::<f32, 16, 2>::new(dynamic) {
+            let mut s = f.start(0.0);
+            for k in 0..64 {
+                f.step(&mut s, if k % 3 == 0 { x } else { -x }, 0.0);
+            }
+        }
+        let rpm = gyroaid_core::rpm::RpmNotchConfig {
+            sample_rate_hz: fs, q, min_hz: a, fade_range_hz: b, motor_lpf_hz: Some(a),
+        };
+        if let Ok(f) = gyroaid_core::rpm::RpmNotch::<f32, 2, 3>::new(rpm) {
+            let mut s = f.start(0.0);
+            f.step_rpm(&mut s, x, &[x, a as f32]);
+        }
     }
 }
 
