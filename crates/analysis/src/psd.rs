@@ -283,21 +283,9 @@ pub fn welch(
     progress: &dyn Progress,
 ) -> Result<Spectrum, PsdError> {
     check_input(x, sample_rate_hz)?;
-    let nperseg = cfg.nperseg.unwrap_or(256).min(x.len());
-    if nperseg == 0 {
-        return Err(PsdError::ZeroSegment);
-    }
-    let noverlap = cfg.noverlap.unwrap_or(nperseg / 2);
-    if noverlap >= nperseg {
-        return Err(PsdError::OverlapTooLarge { noverlap, nperseg });
-    }
-    let nfft = cfg.nfft.unwrap_or(nperseg);
-    if nfft < nperseg {
-        return Err(PsdError::NfftTooShort { nfft, nperseg });
-    }
+    let (nperseg, noverlap, nfft, segments) =
+        segment_layout(x.len(), cfg.nperseg, cfg.noverlap, 2, cfg.nfft)?;
     let window = cfg.window.values(nperseg)?;
-    let step = nperseg - noverlap;
-    let segments = (x.len() - noverlap) / step;
     estimate(
         x,
         sample_rate_hz,
@@ -369,6 +357,39 @@ pub fn periodogram(
         &wcfg,
         &crate::progress::NoProgress,
     )
+}
+
+/// Segment length, overlap, FFT length and segment count for a record of `len` samples, with
+/// scipy's defaults: `nperseg` 256 clipped to the record, `noverlap = nperseg / overlap_divisor`,
+/// `nfft = nperseg`; a partial tail is dropped.
+pub(crate) fn segment_layout(
+    len: usize,
+    nperseg: Option<usize>,
+    noverlap: Option<usize>,
+    overlap_divisor: usize,
+    nfft: Option<usize>,
+) -> Result<(usize, usize, usize, usize), PsdError> {
+    let nperseg = nperseg.unwrap_or(256).min(len);
+    if nperseg == 0 {
+        return Err(PsdError::ZeroSegment);
+    }
+    let noverlap = noverlap.unwrap_or(nperseg / overlap_divisor);
+    if noverlap >= nperseg {
+        return Err(PsdError::OverlapTooLarge { noverlap, nperseg });
+    }
+    let nfft = nfft.unwrap_or(nperseg);
+    if nfft < nperseg {
+        return Err(PsdError::NfftTooShort { nfft, nperseg });
+    }
+    let segments = (len - noverlap) / (nperseg - noverlap);
+    Ok((nperseg, noverlap, nfft, segments))
+}
+
+/// The frequencies of the one-sided bins `0..=nfft/2`, Hz.
+pub(crate) fn bin_frequencies(nfft: usize, sample_rate_hz: f64) -> Vec<f64> {
+    (0..nfft / 2 + 1)
+        .map(|k| k as f64 * sample_rate_hz / nfft as f64)
+        .collect()
 }
 
 fn check_input(x: &[f64], sample_rate_hz: f64) -> Result<(), PsdError> {
@@ -571,9 +592,7 @@ fn estimate(
         }
     };
     progress.finish();
-    let frequency_hz = (0..nbins)
-        .map(|k| k as f64 * sample_rate_hz / nfft as f64)
-        .collect();
+    let frequency_hz = bin_frequencies(nfft, sample_rate_hz);
     Ok(Spectrum {
         frequency_hz,
         power,

@@ -37,7 +37,7 @@ use rayon::prelude::*;
 use serde::Serialize;
 
 use crate::progress::Progress;
-use crate::psd::{Detrend, PsdError, Scaling, SegmentPsd, Window};
+use crate::psd::{Detrend, PsdError, Scaling, SegmentPsd, Window, bin_frequencies, segment_layout};
 
 /// Settings of [`spectrogram`]; the defaults are `scipy.signal.spectrogram`'s.
 #[derive(Clone, Debug, PartialEq, Serialize)]
@@ -162,18 +162,8 @@ pub fn spectrogram(
     if !(sample_rate_hz.is_finite() && sample_rate_hz > 0.0) {
         return Err(PsdError::BadSampleRate { sample_rate_hz });
     }
-    let nperseg = cfg.nperseg.unwrap_or(256).min(x.len());
-    if nperseg == 0 {
-        return Err(PsdError::ZeroSegment);
-    }
-    let noverlap = cfg.noverlap.unwrap_or(nperseg / 8);
-    if noverlap >= nperseg {
-        return Err(PsdError::OverlapTooLarge { noverlap, nperseg });
-    }
-    let nfft = cfg.nfft.unwrap_or(nperseg);
-    if nfft < nperseg {
-        return Err(PsdError::NfftTooShort { nfft, nperseg });
-    }
+    let (nperseg, noverlap, nfft, segments) =
+        segment_layout(x.len(), cfg.nperseg, cfg.noverlap, 8, cfg.nfft)?;
     let window = cfg.window.values(nperseg)?;
     let seg = SegmentPsd::new(
         x,
@@ -186,7 +176,6 @@ pub fn spectrogram(
         cfg.scaling,
     )?;
     let step = nperseg - noverlap;
-    let segments = (x.len() - noverlap) / step;
     let nbins = seg.nbins;
     progress.start(segments as u64, "spectrogram");
     let mut power = vec![0.0; segments * nbins];
@@ -204,9 +193,7 @@ pub fn spectrogram(
     progress.finish();
     let missing_segments = (0..segments).filter(|&k| power[k * nbins].is_nan()).count();
     Ok(Spectrogram {
-        frequency_hz: (0..nbins)
-            .map(|j| j as f64 * sample_rate_hz / nfft as f64)
-            .collect(),
+        frequency_hz: bin_frequencies(nfft, sample_rate_hz),
         time_s: (0..segments)
             .map(|k| (k as f64 * step as f64 + nperseg as f64 / 2.0) / sample_rate_hz)
             .collect(),

@@ -40,7 +40,7 @@
 use num_complex::Complex;
 
 use crate::biquad::Biquad;
-use crate::error::{Error, positive};
+use crate::error::{Error, count_in, positive};
 use crate::filter::RateFilter;
 use crate::notch;
 use crate::real::Real;
@@ -118,22 +118,8 @@ impl<T: Real, const W: usize, const M: usize> DynamicNotch<T, W, M> {
     /// The filter for `config`. `WINDOW` must be 8 to 256 and `NOTCHES` 1 to 8, and the range
     /// must span at least three bins of the analysis (`fs/(D·WINDOW)` wide).
     pub fn new(config: DynamicNotchConfig) -> Result<Self, Error> {
-        if !(8..=256).contains(&W) {
-            return Err(Error::OutOfRange {
-                parameter: "WINDOW",
-                value: W as f64,
-                min: 8.0,
-                max: 256.0,
-            });
-        }
-        if !(1..=8).contains(&M) {
-            return Err(Error::OutOfRange {
-                parameter: "NOTCHES",
-                value: M as f64,
-                min: 1.0,
-                max: 8.0,
-            });
-        }
+        count_in("WINDOW", W, 8, 256)?;
+        count_in("NOTCHES", M, 1, 8)?;
         let fs = positive("sample_rate_hz", config.sample_rate_hz)?;
         let (q, min_hz, max_hz) = notch::check_range(config.q, config.min_hz, config.max_hz, fs)?;
         let decimation = num_traits::Float::floor(fs / 2.0 / max_hz).max(1.0);

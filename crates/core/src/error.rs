@@ -145,6 +145,39 @@ pub(crate) fn positive(parameter: &'static str, value: f64) -> Result<f64, Error
     }
 }
 
+/// Checks that a count (a const generic, an order) lies in `[min, max]`.
+pub(crate) fn count_in(
+    parameter: &'static str,
+    value: usize,
+    min: usize,
+    max: usize,
+) -> Result<usize, Error> {
+    if (min..=max).contains(&value) {
+        Ok(value)
+    } else {
+        Err(Error::OutOfRange {
+            parameter,
+            value: value as f64,
+            min: min as f64,
+            max: max as f64,
+        })
+    }
+}
+
+/// Checks that `value` (already checked positive) lies below `limit_hz`, the Nyquist frequency.
+pub(crate) fn below(parameter: &'static str, value: f64, limit_hz: f64) -> Result<f64, Error> {
+    if value < limit_hz {
+        Ok(value)
+    } else {
+        Err(Error::OutOfRange {
+            parameter,
+            value,
+            min: 0.0,
+            max: limit_hz,
+        })
+    }
+}
+
 /// Checks that `value` is finite and not negative.
 pub(crate) fn non_negative(parameter: &'static str, value: f64) -> Result<f64, Error> {
     finite(parameter, value)?;

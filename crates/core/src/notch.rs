@@ -19,7 +19,7 @@
 //! ([`dyn_notch`](crate::dyn_notch), [`rpm`](crate::rpm)) use the same design at their `Q`.
 
 use crate::biquad::{Biquad, Sos};
-use crate::error::{Error, positive};
+use crate::error::{Error, below, positive};
 use crate::real::Real;
 
 /// The section of a notch at `centre_hz` with quality `q = centre / bandwidth`, for a filter
@@ -52,24 +52,12 @@ pub fn design<T: Real>(
 ) -> Result<Sos<T>, Error> {
     let fs = positive("sample_rate_hz", sample_rate_hz)?;
     let nyquist_hz = fs / 2.0;
-    let f0 = positive("centre_hz", centre_hz)?;
-    if f0 >= nyquist_hz {
-        return Err(Error::OutOfRange {
-            parameter: "centre_hz",
-            value: f0,
-            min: 0.0,
-            max: nyquist_hz,
-        });
-    }
-    let bw = positive("bandwidth_hz", bandwidth_hz)?;
-    if bw >= nyquist_hz {
-        return Err(Error::OutOfRange {
-            parameter: "bandwidth_hz",
-            value: bw,
-            min: 0.0,
-            max: nyquist_hz,
-        });
-    }
+    let f0 = below("centre_hz", positive("centre_hz", centre_hz)?, nyquist_hz)?;
+    let bw = below(
+        "bandwidth_hz",
+        positive("bandwidth_hz", bandwidth_hz)?,
+        nyquist_hz,
+    )?;
     let s = section::<f64>(f0, f0 / bw, fs);
     let row = [s.b[0], s.b[1], s.b[2], 1.0, s.a[0], s.a[1]];
     Sos::new(&[Biquad::from_sos_row(row)?], fs)
@@ -93,15 +81,7 @@ pub(crate) fn check_range(
     let q = positive("q", q)?;
     let nyquist_hz = positive("sample_rate_hz", sample_rate_hz)? / 2.0;
     let min_hz = positive("min_hz", min_hz)?;
-    let max_hz = positive("max_hz", max_hz)?;
-    if max_hz >= nyquist_hz {
-        return Err(Error::OutOfRange {
-            parameter: "max_hz",
-            value: max_hz,
-            min: min_hz,
-            max: nyquist_hz,
-        });
-    }
+    let max_hz = below("max_hz", positive("max_hz", max_hz)?, nyquist_hz)?;
     if min_hz > max_hz {
         return Err(Error::OutOfRange {
             parameter: "min_hz",

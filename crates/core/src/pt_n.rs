@@ -15,7 +15,7 @@
 //! Betaflight stores the constants rounded to `f32`; here they are computed in `f64`, which
 //! changes `k` by less than one `f32` ulp.
 
-use crate::error::{Error, positive};
+use crate::error::{Error, count_in, positive};
 use crate::filter::RateFilter;
 use crate::real::Real;
 use crate::response::{Evaluator, FrequencyResponse, Response};
@@ -53,14 +53,7 @@ impl<T: Real, const N: usize> PtN<T, N> {
     /// The cascade with its −3 dB point (of the continuous-time model) at `cutoff_hz`, for
     /// `sample_rate_hz`: each stage a PT1 at `cutoff_hz ·` [`cutoff_correction`]`(N)`.
     pub fn new(cutoff_hz: f64, sample_rate_hz: f64) -> Result<Self, Error> {
-        if N == 0 || N > 8 {
-            return Err(Error::OutOfRange {
-                parameter: "order",
-                value: N as f64,
-                min: 1.0,
-                max: 8.0,
-            });
-        }
+        count_in("order", N, 1, 8)?;
         let fc = positive("cutoff_hz", cutoff_hz)?;
         let fs = positive("sample_rate_hz", sample_rate_hz)?;
         if fc >= fs / 2.0 {

@@ -23,7 +23,7 @@
 //! `cos` each), a bounded cost per sample.
 
 use crate::biquad::Biquad;
-use crate::error::{Error, non_negative, positive};
+use crate::error::{Error, count_in, non_negative, positive};
 use crate::filter::RateFilter;
 use crate::notch;
 use crate::real::Real;
@@ -95,22 +95,8 @@ impl<T: Real, const M: usize, const H: usize> RpmNotch<T, M, H> {
     /// The filter for `config`. `MOTORS` must be 1 to 8 and `HARMONICS` 1 to 6; `min_hz` must
     /// lie below `0.48 fs`.
     pub fn new(config: RpmNotchConfig) -> Result<Self, Error> {
-        if !(1..=8).contains(&M) {
-            return Err(Error::OutOfRange {
-                parameter: "MOTORS",
-                value: M as f64,
-                min: 1.0,
-                max: 8.0,
-            });
-        }
-        if !(1..=6).contains(&H) {
-            return Err(Error::OutOfRange {
-                parameter: "HARMONICS",
-                value: H as f64,
-                min: 1.0,
-                max: 6.0,
-            });
-        }
+        count_in("MOTORS", M, 1, 8)?;
+        count_in("HARMONICS", H, 1, 6)?;
         let fs = positive("sample_rate_hz", config.sample_rate_hz)?;
         let max_hz = 0.48 * fs;
         let (q, min_hz, _) = notch::check_range(config.q, config.min_hz, max_hz, fs)?;
