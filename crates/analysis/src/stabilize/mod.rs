@@ -406,8 +406,8 @@ pub fn measure_open_loop(
     )?;
     let mut out = Vec::new();
     for ((ax, analysis), &scale) in trace.axes.iter().zip(analyses).zip(gain_scale) {
-        let e = detrend(&ax.error_rad_s[settle..settle + MEASURE_WINDOW]);
-        let y = detrend(&ax.feedback_rad_s[settle..settle + MEASURE_WINDOW]);
+        let e = crate::levels::detrended(&ax.error_rad_s[settle..settle + MEASURE_WINDOW]);
+        let y = crate::levels::detrended(&ax.feedback_rad_s[settle..settle + MEASURE_WINDOW]);
         let mut points = Vec::new();
         for &m in &bins {
             let ratio = dft_bin(&y, m) / dft_bin(&e, m);
@@ -500,24 +500,6 @@ fn interpolate_margins(
     }
 }
 
-/// Removes the least-squares line.
-fn detrend(x: &[f64]) -> Vec<f64> {
-    let n = x.len() as f64;
-    let mean_t = 0.5 * (n - 1.0);
-    let mean_x = x.iter().sum::<f64>() / n;
-    let (mut sxy, mut sxx) = (0.0, 0.0);
-    for (i, &v) in x.iter().enumerate() {
-        let dt = i as f64 - mean_t;
-        sxy += dt * (v - mean_x);
-        sxx += dt * dt;
-    }
-    let slope = sxy / sxx;
-    x.iter()
-        .enumerate()
-        .map(|(i, &v)| v - mean_x - slope * (i as f64 - mean_t))
-        .collect()
-}
-
 /// `Σ x_k e^{−j2πmk/N}`.
 fn dft_bin(x: &[f64], m: usize) -> num_complex::Complex64 {
     let n = x.len();
@@ -555,6 +537,9 @@ pub struct FilterAxisResult {
     pub axis: Axis,
     /// Steady-state Kalman gain `K` (Kalman cases).
     pub kalman_gain: Option<f64>,
+    /// Its crossover `−ln(1 − K)·fs/(2π)`, Hz (the report's words; not in the JSON).
+    #[serde(skip)]
+    pub kalman_crossover_hz: Option<f64>,
     /// At the nominal controller gain (the same for every filter).
     pub same_gain: OperatingPoint,
     /// At the highest gain keeping the target phase margin (None: no gain does).
@@ -701,6 +686,9 @@ pub fn compare(
             axes.push(FilterAxisResult {
                 axis: cfg.axes[i],
                 kalman_gain: an.kalman_gain(),
+                kalman_crossover_hz: an
+                    .kalman_gain()
+                    .map(|k| gyroaid_core::filter::crossover_hz(k, cfg.platform.sample_rate_hz)),
                 same_gain: same,
                 max_crossover: max,
             });

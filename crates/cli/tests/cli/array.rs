@@ -4,7 +4,8 @@
 
 use std::path::{Path, PathBuf};
 
-use gyroaid::commands::calibrate::{load_platform, read_array_log};
+use gyroaid::io::log::read_array_log;
+use gyroaid::io::platform::load_platform_file as load_platform;
 use gyroaid_testkit::cmd::gyroaid;
 use gyroaid_testkit::data::data;
 
