@@ -580,6 +580,7 @@ fn window_name(w: &Window) -> String {
         Window::Flattop => "flattop",
         Window::Bartlett => "bartlett",
         Window::Boxcar => "boxcar",
+        Window::Tukey(alpha) => return format!("tukey({alpha})"),
         Window::Custom(_) => "custom",
     }
     .to_string()

@@ -5,6 +5,7 @@
 mod array_calibrate; // calibration of an accelerometer array from still orientations
 mod array_eval; // leave-one-out evaluation on a gyro array
 mod faults; // the fault-injection table of the guarded filter
+mod filter_spec; // the one filter-spec spelling: parsing, printing, errors, the built chain
 mod noise_all_tau; // OADEV at every tau (FFT path) against the direct sums
 mod noise_allan; // the Allan family against allantools, Stable32, NIST SP 1065 and R avar
 mod noise_allan_more; // TDEV, the total deviations, the Theo family, TIE against allantools and Stable32
@@ -22,6 +23,7 @@ mod sim_noise; // the sensor noise models' spectra and Allan deviations
 mod sim_platform; // platform files: validation, units, the default platform
 mod stabilize_fig10; // the paper's Fig. 10 comparison
 mod stabilize_loop; // the stabilization loop: simulated against analytic
+mod views; // spectrogram and throttle map against scipy, the busiest window against brute force
 
 use gyroaid_analysis::calibrate::ArrayRecord;
 use gyroaid_analysis::platform::Platform;
