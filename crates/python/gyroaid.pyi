@@ -1,0 +1,228 @@
+"""gyroaid: rate-gyro noise analysis and accelerometer-aided rate filters over numpy arrays.
+
+Units are SI: rates in rad/s, angular accelerations in rad/s^2, times in s, frequencies in Hz.
+Every function takes any array-like of floats (contiguous float64 arrays are read in place) and
+returns numpy arrays. Bad input raises ValueError with a message naming the parameter.
+"""
+
+from typing import Literal, Optional, Sequence, TypedDict, Union
+
+import numpy as np
+import numpy.typing as npt
+
+__version__: str
+
+ArrayLike = npt.ArrayLike
+Array = npt.NDArray[np.float64]
+AllanKind = Literal["adev", "oadev", "mdev", "hdev", "ohdev"]
+Taus = Union[str, Sequence[float]]
+
+class Allan:
+    """An Allan-family curve, one entry per averaging time (allantools / Stable32 conventions)."""
+
+    kind: str
+    """The estimator: "adev", "oadev", "mdev", "hdev" or "ohdev"."""
+    tau_s: Array
+    """Averaging times tau, s."""
+    m: Array
+    """Averaging factors m = tau * rate_hz."""
+    deviation: Array
+    """The deviation sigma(tau), in the unit of the rate data (rad/s for a gyro)."""
+    n: Array
+    """Number of terms in each sum (Stable32's #; allantools' ns)."""
+    ci_low: Array
+    """Lower bound of the confidence interval, unit of the rate data (NaN where none)."""
+    ci_high: Array
+    """Upper bound of the confidence interval (NaN where none)."""
+    alpha: Array
+    """Dominant power-law noise alpha (S_y ~ f^alpha): 0 angle random walk, -1 bias
+    instability, -2 rate random walk, 2/1 white/flicker phase noise; NaN where not identified."""
+    edf: Array
+    """Equivalent degrees of freedom (Greenhall), NaN where none."""
+    def __len__(self) -> int: ...
+
+def allan(
+    y: ArrayLike,
+    rate_hz: float,
+    kind: AllanKind = "oadev",
+    taus: Optional[Taus] = "octave",
+    data: Literal["rate", "phase"] = "rate",
+    confidence: Optional[float] = 0.683,
+) -> Allan:
+    """Allan-family deviation of y sampled at rate_hz (Hz).
+
+    kind: "adev" (non-overlapping), "oadev" (overlapping, IEEE-952's), "mdev" (modified),
+    "hdev" (Hadamard), "ohdev" (overlapping Hadamard); the same estimators and term counts as
+    allantools' functions of those names.
+    taus: "octave" (m = 1, 2, 4, ...), "decade" (1, 2, 4, 10, 20, 40, ...), "all",
+    "N-per-decade" (e.g. "10-per-decade"), or a sequence of averaging times in seconds (rounded
+    to multiples of 1/rate_hz).
+    data: "rate" (y is a rate, e.g. rad/s; allantools' data_type="freq") or "phase" (y is an
+    angle, rad; deviations come out in rad/s).
+    confidence: level of the chi-square interval (0.683 = 1 sigma, as Stable32); None skips
+    the noise identification and the intervals (faster; ci_*, alpha and edf are NaN).
+    """
+
+def welch(
+    x: ArrayLike,
+    rate_hz: float,
+    nperseg: Optional[int] = None,
+    noverlap: Optional[int] = None,
+    window: Union[str, ArrayLike, None] = "hann",
+    detrend: Union[Literal["constant", "linear"], Literal[False], None] = "constant",
+    average: Literal["mean", "median"] = "mean",
+    nfft: Optional[int] = None,
+    scaling: Literal["density", "spectrum"] = "density",
+) -> tuple[Array, Array]:
+    """Welch's PSD with scipy.signal.welch's semantics (one-sided, periodic windows).
+
+    Returns (f_hz, psd): bin frequencies, Hz, and the one-sided power spectral density in
+    u^2/Hz for an input in u (e.g. (rad/s)^2/Hz), or the power spectrum in u^2 with
+    scaling="spectrum". nperseg defaults to 256 (clipped to the record), noverlap to
+    nperseg // 2, nfft to nperseg. window: "hann", "hamming", "blackman", "flattop",
+    "bartlett", "boxcar" or an array of nperseg values.
+    """
+
+class Ieee952Term(TypedDict):
+    value: float
+    """The coefficient, SI (see the key of the term)."""
+    uncertainty: float
+    """1-sigma uncertainty, same unit."""
+    tau_min_s: float
+    tau_max_s: float
+    points: int
+
+class Ieee952(TypedDict, total=False):
+    method: str
+    quantization_rad: Optional[Ieee952Term]
+    angle_random_walk_rad_rt_s: Optional[Ieee952Term]
+    bias_instability_rad_s: Optional[Ieee952Term]
+    rate_random_walk_rad_s_rt_s: Optional[Ieee952Term]
+    rate_ramp_rad_s2: Optional[Ieee952Term]
+    reduced_chi2: float
+    points: int
+    allan: Allan
+
+def ieee952(
+    y: ArrayLike,
+    rate_hz: float,
+    method: Literal["fit", "slopes"] = "fit",
+    taus: Optional[Taus] = "octave",
+    data: Literal["rate", "phase"] = "rate",
+) -> Ieee952:
+    """IEEE Std 952 noise terms of a gyro rate record y (rad/s) from its overlapping Allan
+    deviation: quantization Q (rad), angle random walk N (rad/sqrt(s)), bias instability B
+    (rad/s), rate random walk K (rad/s/sqrt(s)), rate ramp R (rad/s^2). method="fit" is the
+    weighted non-negative least-squares fit of the five-term model; "slopes" reads each term
+    where the curve has its slope. A term absent from the data is None. The curve used is
+    under "allan"."""
+
+class NoiseLevels(TypedDict):
+    samples: int
+    rate_hz: float
+    mean: float
+    """Mean (bias), unit of x."""
+    rms: float
+    """RMS about the mean (1/n), unit of x."""
+    paper_level_per_rt_hz: float
+    """The paper's level rms / sqrt(rate_hz / 2), unit of x per sqrt(Hz)."""
+
+def noise_levels(x: ArrayLike, rate_hz: float) -> NoiseLevels:
+    """Mean, RMS and the paper's noise level of x (finite samples, at least 2)."""
+
+class Filter:
+    """A per-sample rate filter (construct a subclass). The state continues across calls."""
+
+    uses_acceleration: bool
+    """Whether step reads the angular acceleration."""
+    steady_gain: Optional[float]
+    """Steady-state gain K of the Kalman filters (None for the low-passes)."""
+    crossover_hz: Optional[float]
+    """Complementary-filter crossover -ln(1 - K) * rate_hz / (2 pi), Hz (None for low-passes)."""
+    def step(self, gyro_rad_s: float, alpha_rad_s2: float = ...) -> float:
+        """One sample: gyro rate (rad/s) and angular acceleration (rad/s^2; NaN when missing,
+        ignored by the low-passes). Returns the rate estimate, rad/s."""
+    def run(self, gyro_rad_s: ArrayLike, alpha_rad_s2: Optional[ArrayLike] = None) -> Array:
+        """A block of samples, continuing from the current state; estimates in rad/s."""
+    def reset(self, x0: float) -> None:
+        """Restart at the rate x0 (rad/s), as if it had been constant forever."""
+
+class Kalman(Filter):
+    """The paper's time-varying rate Kalman filter (Lin et al. 2011, eqs. 6-10), physical
+    reading: r is the variance of one gyro sample's noise, (rad/s)^2; q the variance of the
+    measured angular acceleration's noise, (rad/s^2)^2 (P- = P + q / rate_hz^2). Starts at x0
+    (rad/s) with the steady-state covariance."""
+    def __init__(self, rate_hz: float, r: float, q: float, x0: float = 0.0) -> None: ...
+
+class SteadyKalman(Filter):
+    """The Kalman filter at its converged gain K: x = (1 - K)(x + alpha / rate_hz) + K z.
+    Give r and q (as Kalman), or the gain K directly."""
+    def __init__(
+        self,
+        rate_hz: float,
+        r: Optional[float] = None,
+        q: Optional[float] = None,
+        x0: float = 0.0,
+        gain: Optional[float] = None,
+    ) -> None: ...
+
+class BiasKalman(Filter):
+    """The bias-aware two-state filter [rate, acceleration bias]; bias_q_per_step is the
+    random-walk variance of the bias per step, (rad/s^2)^2."""
+    def __init__(
+        self, rate_hz: float, r: float, q: float, bias_q_per_step: float, x0: float = 0.0
+    ) -> None: ...
+
+class Butterworth(Filter):
+    """A Butterworth low-pass of order 1-8 (scipy.signal.butter's sections), -3 dB at
+    cutoff_hz. Starts at x0 as if the input had been x0 forever (sosfilt_zi * x0)."""
+    def __init__(self, order: int, cutoff_hz: float, rate_hz: float, x0: float = 0.0) -> None: ...
+
+class Pt1(Filter):
+    """The PT1 low-pass of flight controllers: y += k (x - y), k = w / (w + 1),
+    w = 2 pi cutoff_hz / rate_hz (Betaflight's gain)."""
+    def __init__(self, cutoff_hz: float, rate_hz: float, x0: float = 0.0) -> None: ...
+
+def kalman(
+    gyro_rad_s: ArrayLike,
+    alpha_rad_s2: ArrayLike,
+    rate_hz: float,
+    r: float,
+    q: float,
+    x0: Optional[float] = None,
+) -> Array:
+    """The Kalman filter (see Kalman) over arrays of the gyro rate (rad/s) and the angular
+    acceleration (rad/s^2, NaN where missing); returns the rate estimate, rad/s. x0 defaults
+    to the first finite gyro sample."""
+
+def steady_kalman(
+    gyro_rad_s: ArrayLike,
+    alpha_rad_s2: ArrayLike,
+    rate_hz: float,
+    r: Optional[float] = None,
+    q: Optional[float] = None,
+    x0: Optional[float] = None,
+    gain: Optional[float] = None,
+) -> Array:
+    """The steady-state filter (see SteadyKalman) over arrays; rad/s."""
+
+def bias_kalman(
+    gyro_rad_s: ArrayLike,
+    alpha_rad_s2: ArrayLike,
+    rate_hz: float,
+    r: float,
+    q: float,
+    bias_q_per_step: float,
+    x0: Optional[float] = None,
+) -> Array:
+    """The bias-aware filter (see BiasKalman) over arrays; rad/s."""
+
+def butterworth(
+    x: ArrayLike, order: int, cutoff_hz: float, rate_hz: float, x0: Optional[float] = None
+) -> Array:
+    """A Butterworth low-pass over an array (scipy's sosfilt with zi = sosfilt_zi * x0); a
+    sample that is not finite gives NaN and leaves the filter as it was. x0 defaults to the
+    first finite sample."""
+
+def pt1(x: ArrayLike, cutoff_hz: float, rate_hz: float, x0: Optional[float] = None) -> Array:
+    """The PT1 low-pass over an array (see Pt1)."""

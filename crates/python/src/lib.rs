@@ -1,0 +1,28 @@
+//! # gyroaid (Python)
+//!
+//! The Python package `gyroaid`: the analysis of [`gyroaid_analysis`] and the rate filters of
+//! [`gyroaid_core`] over numpy arrays. Inputs are read in place when they are contiguous `f64`
+//! arrays (anything else array-like is converted once); outputs are numpy arrays that take over
+//! the Rust vectors without a copy. Long work runs with the GIL released. Bad input raises
+//! `ValueError` with the library's message, which names the parameter.
+//!
+//! | module | what |
+//! | --- | --- |
+//! | [`noise`] | `allan`, `welch`, `ieee952`, `noise_levels`, and the `Allan` result |
+//! | [`filters`] | the filters over arrays (`kalman`, `butterworth`, …) and per-sample `Filter` objects |
+//! | [`args`] | the shared argument handling: arrays in and out, names of kinds and windows |
+
+use pyo3::prelude::*;
+
+pub mod args;
+pub mod filters;
+pub mod noise;
+
+/// The extension module.
+#[pymodule]
+fn gyroaid(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    noise::register(m)?;
+    filters::register(m)?;
+    Ok(())
+}
