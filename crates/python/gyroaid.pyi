@@ -5,6 +5,7 @@ Every function takes any array-like of floats (contiguous float64 arrays are rea
 returns numpy arrays. Bad input raises ValueError with a message naming the parameter.
 """
 
+import os
 from typing import Literal, Optional, Sequence, TypedDict, Union
 
 import numpy as np
@@ -226,3 +227,33 @@ def butterworth(
 
 def pt1(x: ArrayLike, cutoff_hz: float, rate_hz: float, x0: Optional[float] = None) -> Array:
     """The PT1 low-pass over an array (see Pt1)."""
+
+class LogTable(TypedDict):
+    source: str
+    """Where the data came from: the file and the topic."""
+    time_s: Array
+    """Time of each sample, s since boot of the flight controller (from the log's own time)."""
+    columns: dict[str, Array]
+    """The fields, by the log's names (gyroADC[0], gyro_rad[2]), each as long as time_s."""
+    units: dict[str, str]
+    """The unit of each column: an SI unit ("rad/s", "m/s^2") under scaling="si", or a
+    description of the logged number."""
+    damage: str
+    """What was skipped while decoding, in words ("no damage" for an intact log)."""
+    clean: bool
+
+def read_log(
+    path: Union[str, "os.PathLike[str]"],
+    fields: Optional[Sequence[str]] = None,
+    topic: Optional[str] = None,
+    log: int = 0,
+    scaling: Literal["si", "as_logged"] = "si",
+) -> LogTable:
+    """Reads a PX4 ULog (.ulg) or Betaflight/INAV/EmuFlight blackbox log (.bbl, .bfl, .txt),
+    the format told by content. fields: selections such as "gyro_rad[0..2]", "gyroADC",
+    "motor[..]" (None: every field of the topic); topic: a ULog message ("sensor_combined",
+    "sensor_gyro:1") or a blackbox frame kind ("main"), None to pick the topic holding the
+    fields; log: which log of a multi-log blackbox file, from 0. Under scaling="si" gyro rates
+    are rad/s and accelerations m/s^2. Damaged records are skipped and reported under
+    "damage"; an unreadable file raises ValueError naming the file and byte offset.
+    CSV files are read by the command line only (not yet by this package)."""

@@ -1,0 +1,45 @@
+"""read_log against pyulog on the public PX4 sample log (skipped when the datasets are absent),
+and its errors on files the test makes. Tolerance: the gyro values exact (both widen the logged
+float32); the times to 1 ulp (µs to s is one rounded operation, done differently)."""
+
+import os
+import pathlib
+
+import numpy as np
+import pytest
+
+import gyroaid
+
+ROOT = pathlib.Path(__file__).resolve().parents[3]
+
+
+def dataset(rel):
+    base = os.environ.get("GYROAID_DATA") or str(ROOT.parent / "shared" / "data")
+    path = pathlib.Path(base) / rel
+    if not path.exists():
+        pytest.skip(f"{path} not found (the datasets are not in the repository; set GYROAID_DATA)")
+    return path
+
+
+def test_ulog_gyro_matches_pyulog():
+    pyulog = pytest.importorskip("pyulog")
+    path = dataset("px4-ulog-sample/sample.ulg")
+    t = gyroaid.read_log(path, fields=["gyro_rad[0..2]"], topic="sensor_combined")
+    ref = pyulog.ULog(str(path), ["sensor_combined"]).get_dataset("sensor_combined")
+    assert t["units"]["gyro_rad[0]"] == "rad/s"
+    np.testing.assert_allclose(t["time_s"], ref.data["timestamp"] * 1e-6, rtol=2.3e-16, atol=0)
+    for i in range(3):
+        np.testing.assert_array_equal(t["columns"][f"gyro_rad[{i}]"], ref.data[f"gyro_rad[{i}]"])
+    assert t["clean"], t["damage"]
+
+
+def test_unreadable_files_raise_value_error_naming_the_file(tmp_path):
+    missing = tmp_path / "missing.ulg"
+    with pytest.raises(ValueError, match="missing.ulg"):
+        gyroaid.read_log(missing)
+    junk = tmp_path / "junk.bin"
+    junk.write_bytes(b"not a flight log\n" * 10)
+    with pytest.raises(ValueError, match="junk.bin"):
+        gyroaid.read_log(junk)
+    with pytest.raises(ValueError, match="`scaling` must be one of si, as_logged"):
+        gyroaid.read_log(junk, scaling="raw")
