@@ -30,7 +30,8 @@ def test_ulog_gyro_matches_pyulog():
     np.testing.assert_allclose(t["time_s"], ref.data["timestamp"] * 1e-6, rtol=2.3e-16, atol=0)
     for i in range(3):
         np.testing.assert_array_equal(t["columns"][f"gyro_rad[{i}]"], ref.data[f"gyro_rad[{i}]"])
-    assert t["clean"], t["damage"]
+    # The sample has logger dropouts (data PX4 reports lost), no damage of the file.
+    assert "corrupt" not in t["damage"] and "dropout" in t["damage"], t["damage"]
 
 
 def test_unreadable_files_raise_value_error_naming_the_file(tmp_path):
