@@ -257,3 +257,33 @@ def read_log(
     are rad/s and accelerations m/s^2. Damaged records are skipped and reported under
     "damage"; an unreadable file raises ValueError naming the file and byte offset.
     CSV files are read by the command line only (not yet by this package)."""
+
+class Platform:
+    """A validated platform: its gyros and accelerometers, their noise and geometry, the sample
+    rate (docs/platform-file.md). SI inside."""
+
+    name: str
+    sample_rate_hz: float
+    """Sample rate, Hz."""
+    axes: list[str]
+    """The sensed axes, "x", "y", "z"."""
+    @staticmethod
+    def from_file(path: Union[str, "os.PathLike[str]"]) -> "Platform":
+        """Reads and validates a platform file; ValueError names the file, line and column."""
+    @staticmethod
+    def default() -> "Platform":
+        """The paper's two-axis platform at 800 Hz."""
+
+def simulate(
+    platform: Platform,
+    motion: Union[Literal["stationary"], dict, None] = None,
+    duration_s: float = 10.0,
+    seed: int = 1,
+    dataframe: Optional[bool] = None,
+) -> "dict[str, Array] | pandas.DataFrame":
+    """Simulates the platform's sensors through a motion: "stationary" (the default; level, in
+    gravity) or {"sine_rate": {"axes": "xy", "amplitude_rad_s": A, "frequency_hz": F}}.
+    duration_s: record length, s; seed: of every random stream. Returns columns named with
+    their SI unit: t_s; each gyro <column>_rad_s; each accelerometer <column>_m_s2; the truth
+    rate_true_<axis>_rad_s and alpha_true_<axis>_rad_s2. A pandas DataFrame when pandas is
+    installed (dataframe=None) or asked for (True), else a dict of numpy arrays."""

@@ -11,6 +11,7 @@
 //! | [`noise`] | `allan`, `welch`, `ieee952`, `noise_levels`, and the `Allan` result |
 //! | [`filters`] | the filters over arrays (`kalman`, `butterworth`, …) and per-sample `Filter` objects |
 //! | [`logs`] | `read_log`: PX4 ULog and blackbox logs as numpy columns with units |
+//! | [`sim`] | `Platform` (the platform file) and `simulate` |
 //! | [`args`] | the shared argument handling: arrays in and out, names of kinds and windows |
 
 use pyo3::prelude::*;
@@ -19,6 +20,7 @@ pub mod args;
 pub mod filters;
 pub mod logs;
 pub mod noise;
+pub mod sim;
 
 /// The extension module.
 #[pymodule]
@@ -27,5 +29,6 @@ fn gyroaid(m: &Bound<'_, PyModule>) -> PyResult<()> {
     noise::register(m)?;
     filters::register(m)?;
     logs::register(m)?;
+    sim::register(m)?;
     Ok(())
 }

@@ -145,3 +145,39 @@ def test_inputs_other_than_contiguous_float64(signals):
     np.testing.assert_array_equal(as_list, gyroaid.pt1(gyro[:100], 40.0, RATE_HZ))
     as_f32 = gyroaid.pt1(gyro[:100].astype(np.float32), 40.0, RATE_HZ)
     assert as_f32.dtype == np.float64
+
+
+def test_simulate_default_platform_truth_and_noise():
+    p = gyroaid.Platform.default()
+    assert p.sample_rate_hz == 800.0
+    motion = {"sine_rate": {"axes": "x", "amplitude_rad_s": 0.2, "frequency_hz": 2.0}}
+    d = gyroaid.simulate(p, motion, duration_s=2.0, seed=5, dataframe=False)
+    assert len(d["t_s"]) == 1600
+    np.testing.assert_allclose(d["t_s"][1], 1 / 800.0, rtol=1e-15)
+    # The truth is the commanded sine (closed form) and its derivative.
+    t = d["t_s"]
+    np.testing.assert_allclose(d["rate_true_x_rad_s"], 0.2 * np.sin(2 * math.pi * 2.0 * t), atol=1e-12)
+    np.testing.assert_allclose(
+        d["alpha_true_x_rad_s2"], 0.2 * 2 * math.pi * 2.0 * np.cos(2 * math.pi * 2.0 * t), atol=1e-9
+    )
+    gyro = [k for k in d if k.startswith("gyro") and k.endswith("_rad_s")]
+    assert gyro, list(d)
+    # Same seed, same record; another seed, another noise.
+    again = gyroaid.simulate(p, motion, duration_s=2.0, seed=5, dataframe=False)
+    other = gyroaid.simulate(p, motion, duration_s=2.0, seed=6, dataframe=False)
+    np.testing.assert_array_equal(d[gyro[0]], again[gyro[0]])
+    assert not np.array_equal(d[gyro[0]], other[gyro[0]])
+    with pytest.raises(ValueError, match="`motion` must be"):
+        gyroaid.simulate(p, "spinning")
+
+
+def test_simulate_dataframe_and_platform_errors(tmp_path):
+    pd = pytest.importorskip("pandas")
+    df = gyroaid.simulate(gyroaid.Platform.default(), duration_s=0.5)
+    assert isinstance(df, pd.DataFrame) and len(df) == 400
+    bad = tmp_path / "bad.toml"
+    bad.write_text("sample_rate_hz = -5\n")
+    with pytest.raises(ValueError, match="bad.toml|sample_rate_hz"):
+        gyroaid.Platform.from_file(bad)
+    with pytest.raises(ValueError, match="missing.toml"):
+        gyroaid.Platform.from_file(tmp_path / "missing.toml")
