@@ -16,6 +16,8 @@ pub mod export;
 pub mod io;
 pub mod report;
 
+use std::io::Write as _;
+
 use clap::Parser;
 
 use cli::{Cli, Command};
@@ -46,6 +48,7 @@ pub fn run(cli: Cli, command_line: Vec<String>) -> anyhow::Result<()> {
 /// Parses `std::env::args`, runs, reports an error once on standard error, and returns the
 /// process exit code.
 pub fn main_entry() -> i32 {
+    io::cleanup::install_signal_handler();
     let args: Vec<String> = std::env::args().collect();
     let cli = match Cli::try_parse_from(&args) {
         Ok(cli) => cli,
@@ -57,8 +60,11 @@ pub fn main_entry() -> i32 {
     };
     match run(cli, args) {
         Ok(()) => io::exit::SUCCESS,
+        // The reader of standard output went away (`| head -1`): quiet, as Unix tools are.
+        Err(e) if io::output::is_broken_pipe(&e) => io::exit::BROKEN_PIPE,
         Err(e) => {
-            eprintln!("{}", io::exit::message(&e));
+            // A closed standard error is no reason to panic.
+            let _ = writeln!(std::io::stderr(), "{}", io::exit::message(&e));
             io::exit::exit_code(&e)
         }
     }

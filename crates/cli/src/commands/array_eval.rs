@@ -120,7 +120,6 @@ pub fn run(args: &Args, ctx: &Context) -> anyhow::Result<()> {
     if let Some(path) = &args.report {
         files.write_bytes(path, html.as_bytes())?;
     }
-    files.commit()?;
-    ctx.print_result(&result, || text::array_eval(&eval, &args.log))?;
+    ctx.finish(files, &result, || text::array_eval(&eval, &args.log))?;
     Ok(())
 }

@@ -103,7 +103,6 @@ pub fn run(args: &Args, ctx: &Context) -> anyhow::Result<()> {
         let html = html::calibrate(&cal, &args.log, &ctx.command_line).render();
         files.write_bytes(path, html.as_bytes())?;
     }
-    files.commit()?;
     let result = CalibrateResult {
         log: &args.log,
         platform_file: args.platform.display().to_string(),
@@ -111,7 +110,7 @@ pub fn run(args: &Args, ctx: &Context) -> anyhow::Result<()> {
         time: &time,
         calibration: &cal,
     };
-    ctx.print_result(&result, || {
+    ctx.finish(files, &result, || {
         text::calibrate(&cal, &args.log, &args.out, args.report.as_deref())
     })?;
     Ok(())

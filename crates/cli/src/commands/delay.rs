@@ -132,13 +132,12 @@ pub fn run(args: &Args, ctx: &Context) -> anyhow::Result<()> {
     })?;
     let result = DelayResult::new(&table, measured);
 
+    let mut files = Outputs::new();
     if let Some(dir) = &args.out {
-        let mut files = Outputs::new();
         let out = files.folder(dir)?;
         csv::delay(out, &result)?;
         out.write_json("results.json", &result)?;
-        files.commit()?;
     }
-    ctx.print_result(&result, || text::delay(&result))?;
+    ctx.finish(files, &result, || text::delay(&result))?;
     Ok(())
 }

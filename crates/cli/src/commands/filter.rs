@@ -244,15 +244,14 @@ pub fn run(args: &Args, ctx: &Context) -> anyhow::Result<()> {
         files.write_bytes(path, html.as_bytes())?;
     }
     files.write_data(&args.out, |w| csv::filtered_log(w, &table, &filtered))?;
-    files.commit()?;
-
     if to_stdout {
+        files.commit()?;
         // The CSV is on standard output: the summary goes to standard error.
         ctx.say(text::filter(&result).trim_end());
-        Ok(())
     } else {
-        Ok(ctx.print_result(&result, || text::filter(&result))?)
+        ctx.finish(files, &result, || text::filter(&result))?;
     }
+    Ok(())
 }
 
 /// Where `R` and `Q` come from: the first of `--r-deg2-s2`/`--q-deg2-s4`, `--paper-literal`,

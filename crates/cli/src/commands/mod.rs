@@ -21,11 +21,13 @@ pub mod stabilize;
 pub mod tune;
 
 use std::io::Write;
+use std::path::PathBuf;
 
 use gyroaid_analysis::progress::{NoProgress, Progress};
 use serde::Serialize;
 
 use crate::io::OutputError;
+use crate::io::output::Outputs;
 use crate::io::progress::TerminalProgress;
 
 /// What every command gets besides its own flags.
@@ -71,5 +73,17 @@ impl Context {
         } else {
             crate::io::output::print_text(&text())
         }
+    }
+
+    /// Commits the run's files, then prints the result ([`Context::print_result`]); if the
+    /// printing fails (standard output full or closed), the files are removed again and the
+    /// ones they replaced put back ([`Outputs::commit_then`]). Returns the paths written.
+    pub fn finish<T: Serialize + ?Sized>(
+        &self,
+        files: Outputs,
+        result: &T,
+        text: impl FnOnce() -> String,
+    ) -> Result<Vec<PathBuf>, OutputError> {
+        files.commit_then(|_| self.print_result(result, text))
     }
 }

@@ -165,9 +165,7 @@ pub fn run(args: &Args, ctx: &Context) -> anyhow::Result<()> {
         let html = html::noise(&result, &ctx.command_line).render();
         files.write_bytes(path, html.as_bytes())?;
     }
-    let written = files.commit()?;
-
-    ctx.print_result(&result, || text::noise(&result))?;
+    let written = ctx.finish(files, &result, || text::noise(&result))?;
     ctx.say(&format!(
         "wrote {} files into {}{}",
         written.len() - usize::from(args.report.is_some()),

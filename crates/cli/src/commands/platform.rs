@@ -25,7 +25,7 @@ pub fn run(args: &Args, ctx: &Context) -> anyhow::Result<()> {
                 .with_context(|| format!("writing the platform file {}", path.display()))?;
             ctx.say(&format!("wrote {}", path.display()));
         }
-        None => print!("{text}"),
+        None => crate::io::output::print_text(&text)?,
     }
     Ok(())
 }

@@ -70,9 +70,7 @@ pub fn run(args: &Args, ctx: &Context) -> anyhow::Result<()> {
     out.write_json("stabilize.json", &stab)?;
     let html = html::reproduce(&result, &stab, &ctx.command_line).render();
     out.write_bytes("report.html", html.as_bytes())?;
-    let written = files.commit()?;
-
-    ctx.print_result(&result, || text::reproduce(&result, &args.out))?;
+    let written = ctx.finish(files, &result, || text::reproduce(&result, &args.out))?;
     ctx.say(&format!(
         "wrote {} files into {}",
         written.len(),

@@ -112,8 +112,7 @@ pub fn run(args: &Args, ctx: &Context) -> anyhow::Result<()> {
         let html = html::response(&result, &ctx.command_line).render();
         files.write_bytes(path, html.as_bytes())?;
     }
-    files.commit()?;
-    ctx.print_result(&result, || text::response(&result))?;
+    ctx.finish(files, &result, || text::response(&result))?;
     Ok(())
 }
 

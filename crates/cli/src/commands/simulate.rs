@@ -93,6 +93,7 @@ fn parse_sine(spec: &str) -> Result<(Axis, Tone), UsageError> {
 /// The motion the flags ask for, and a description of it.
 fn motion_from_args(args: &Args) -> anyhow::Result<(Motion, String)> {
     if let Some(path) = &args.motion {
+        crate::io::target::note_input(path);
         let text = std::fs::read_to_string(path).map_err(|e| {
             UsageError(format!(
                 "cannot read the motion file {}: {e}",
@@ -160,10 +161,6 @@ pub fn run(args: &Args, ctx: &Context) -> anyhow::Result<()> {
         .context("simulating the platform")?;
     drop(progress);
 
-    let mut files = Outputs::new();
-    files.write_data(&args.out, |w| csv::simulated_log(w, &output))?;
-    files.commit()?;
-
     let n = output.len();
     let result = SimulateResult {
         platform: platform.name.clone(),
@@ -176,9 +173,15 @@ pub fn run(args: &Args, ctx: &Context) -> anyhow::Result<()> {
         out: args.out.display().to_string(),
         gzip: is_gzip(&args.out),
     };
-    if ctx.json {
-        crate::io::json::print_json(&result)?;
-    }
+    let mut files = Outputs::new();
+    files.write_data(&args.out, |w| csv::simulated_log(w, &output))?;
+    files.commit_then(|_| {
+        if ctx.json {
+            crate::io::json::print_json(&result)
+        } else {
+            Ok(())
+        }
+    })?;
     if !to_stdout {
         ctx.say(&format!(
             "wrote {} rows ({} s at {} Hz, {}) of platform `{}` to {}",

@@ -68,8 +68,7 @@ pub fn run(args: &Args, ctx: &Context) -> anyhow::Result<()> {
     csv::stabilize(out, &result)?;
     let html = html::stabilize(&result, &ctx.command_line).render();
     out.write_bytes("report.html", html.as_bytes())?;
-    files.commit()?;
-    ctx.print_result(&result, || text::stabilize(&result))?;
+    ctx.finish(files, &result, || text::stabilize(&result))?;
     ctx.say(&format!(
         "wrote results.json, jitter.csv, margins.csv and report.html into {}",
         args.out.display()

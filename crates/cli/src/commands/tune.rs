@@ -54,12 +54,11 @@ pub fn run(args: &Args, ctx: &Context) -> anyhow::Result<()> {
     )
     .map_err(|e| UsageError(e.to_string()))?;
     let result = TuneResult::new(&tuning, &log.table, &log.platform.name, log.notes.clone());
+    let mut files = Outputs::new();
     if let Some(out) = &args.out {
-        let mut files = Outputs::new();
         files.write_bytes(out, result.filter_toml.as_bytes())?;
-        files.commit()?;
     }
-    ctx.print_result(&result, || text::tune(&result))?;
+    ctx.finish(files, &result, || text::tune(&result))?;
     if let Some(out) = &args.out {
         ctx.say(&format!("wrote the [filter] table to {}", out.display()));
     }

@@ -19,19 +19,21 @@ use std::io::{self, BufWriter, Write};
 use std::path::{Component, Path, PathBuf};
 use std::sync::atomic::{AtomicU64, Ordering};
 
+use super::cleanup::{self, Undo};
 use super::error::OutputError;
+use super::target::{self, Target};
 
 static COUNTER: AtomicU64 = AtomicU64::new(0);
 
-/// A unique temporary name beside `target`: `.<name>.<pid>.<n>.tmp`.
-fn temp_path_for(target: &Path) -> PathBuf {
+/// A unique temporary name beside `target`: `.<name>.<pid>.<n>.tmp`, or `.old` for a file
+/// moved aside (the names [`cleanup::sweep_stale`] knows).
+fn temp_path_for(target: &Path, backup: bool) -> PathBuf {
     let name = target
         .file_name()
         .map(|n| n.to_string_lossy().into_owned())
         .unwrap_or_else(|| "output".to_string());
     let n = COUNTER.fetch_add(1, Ordering::Relaxed);
-    let temp = format!(".{name}.{}.{n}.tmp", std::process::id());
-    target.with_file_name(temp)
+    target.with_file_name(cleanup::temp_name(&name, n, backup))
 }
 
 fn io_error<'a>(
@@ -45,19 +47,54 @@ fn io_error<'a>(
     }
 }
 
+/// `path`'s folder, `.` for a bare name.
+fn parent_of(path: &Path) -> &Path {
+    match path.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p,
+        _ => Path::new("."),
+    }
+}
+
 /// Makes a rename durable: `fsync` of the folder holding `path` (ignored where folders cannot
 /// be opened, as on some platforms).
 fn sync_parent(path: &Path) {
-    if let Some(parent) = path.parent() {
-        let parent = if parent.as_os_str().is_empty() {
-            Path::new(".")
-        } else {
-            parent
-        };
-        if let Ok(dir) = File::open(parent) {
-            let _ = dir.sync_all();
-        }
+    if let Ok(dir) = File::open(parent_of(path)) {
+        let _ = dir.sync_all();
     }
+}
+
+/// An exclusive lock on an output folder (`flock` through `fs4`), released when dropped.
+#[derive(Debug)]
+pub struct FolderLock(File);
+
+impl Drop for FolderLock {
+    fn drop(&mut self) {
+        // Unlocked explicitly: closing alone would leave the lock to any copy of the
+        // descriptor a child process still holds.
+        let _ = fs4::FileExt::unlock(&self.0);
+    }
+}
+
+/// An exclusive lock on the folder `dir`, held until dropped: two runs committing into one
+/// folder take turns, so the folder ends as the complete output of one of them. The loser
+/// waits. `None` where folders cannot be opened or locked (the commit then goes ahead
+/// unlocked, as before).
+pub fn lock_folder(dir: &Path) -> Option<FolderLock> {
+    let file = File::open(dir).ok()?;
+    fs4::FileExt::lock(&file).ok()?;
+    Some(FolderLock(file))
+}
+
+/// Writes a character device or FIFO directly.
+fn write_stream(
+    path: &Path,
+    write: impl FnOnce(&mut dyn Write) -> io::Result<()>,
+) -> Result<(), OutputError> {
+    let file = target::open_stream(path)?;
+    let mut w = BufWriter::with_capacity(1 << 20, file);
+    write(&mut w)
+        .and_then(|_| w.flush())
+        .map_err(io_error(path, "write"))
 }
 
 /// A file being written atomically: write to it, then [`AtomicFile::commit`]; dropped without
@@ -66,22 +103,29 @@ fn sync_parent(path: &Path) {
 pub struct AtomicFile {
     target: PathBuf,
     temp: PathBuf,
+    /// The journal entry that removes `temp` on a signal.
+    key: u64,
     writer: Option<BufWriter<File>>,
 }
 
 impl AtomicFile {
-    /// Starts writing `target` (its folder must exist).
+    /// Starts writing `target` (its folder must exist; `target` is the final, resolved name:
+    /// see [`target::resolve`]).
     pub fn create(target: impl AsRef<Path>) -> Result<AtomicFile, OutputError> {
         let target = target.as_ref().to_path_buf();
-        let temp = temp_path_for(&target);
-        let file = OpenOptions::new()
-            .write(true)
-            .create_new(true)
-            .open(&temp)
-            .map_err(io_error(&target, "create"))?;
+        let temp = temp_path_for(&target, false);
+        let (file, key) = cleanup::with_journal(|j| {
+            let file = OpenOptions::new()
+                .write(true)
+                .create_new(true)
+                .open(&temp)?;
+            Ok::<_, io::Error>((file, j.add(Undo::RemoveFile(temp.clone()))))
+        })
+        .map_err(io_error(&target, "create"))?;
         Ok(AtomicFile {
             target,
             temp,
+            key,
             writer: Some(BufWriter::with_capacity(1 << 20, file)),
         })
     }
@@ -102,10 +146,21 @@ impl AtomicFile {
         Ok(self.temp.clone())
     }
 
+    /// Hands the staged file over to an [`OutputDir`]: its temporary path and journal key.
+    fn into_staged(mut self) -> (PathBuf, u64) {
+        let temp = std::mem::take(&mut self.temp);
+        (temp, self.key)
+    }
+
     /// Flushes, syncs and renames the file into place.
     pub fn commit(mut self) -> Result<PathBuf, OutputError> {
         let temp = self.finish_staged()?;
-        fs::rename(&temp, &self.target).map_err(io_error(&self.target, "rename into place"))?;
+        cleanup::with_journal(|j| {
+            fs::rename(&temp, &self.target)?;
+            j.remove(self.key);
+            Ok(())
+        })
+        .map_err(io_error(&self.target, "rename into place"))?;
         sync_parent(&self.target);
         // Renamed: nothing left for Drop to remove.
         self.temp = PathBuf::new();
@@ -134,20 +189,34 @@ impl Drop for AtomicFile {
     fn drop(&mut self) {
         drop(self.writer.take());
         if !self.temp.as_os_str().is_empty() {
-            let _ = fs::remove_file(&self.temp);
+            cleanup::with_journal(|j| {
+                let _ = fs::remove_file(&self.temp);
+                j.remove(self.key);
+            });
         }
     }
 }
 
-/// Writes `target` atomically with `write`; on any error nothing is left behind.
+/// Writes `target` atomically with `write`; on any error nothing is left behind. A character
+/// device or FIFO is written directly, a folder or an input of the run refused
+/// ([`target::resolve`]).
 pub fn write_atomic(
     target: impl AsRef<Path>,
     write: impl FnOnce(&mut dyn Write) -> io::Result<()>,
 ) -> Result<PathBuf, OutputError> {
     let target = target.as_ref();
-    let mut file = AtomicFile::create(target)?;
-    write(&mut file).map_err(io_error(target, "write"))?;
-    file.commit()
+    match target::resolve(target)? {
+        Target::Stream(path) => {
+            write_stream(&path, write)?;
+            Ok(path)
+        }
+        Target::Replace(path) => {
+            cleanup::sweep_stale(parent_of(&path));
+            let mut file = AtomicFile::create(&path)?;
+            write(&mut file).map_err(io_error(target, "write"))?;
+            file.commit()
+        }
+    }
 }
 
 /// `bytes` written to a staged `target`, not yet committed: it appears on
@@ -182,6 +251,18 @@ fn check_name(name: &str) -> Result<PathBuf, OutputError> {
 struct Staged {
     temp: PathBuf,
     target: PathBuf,
+    /// The journal entry that removes `temp`.
+    key: u64,
+}
+
+/// A staged file renamed into place, until the transaction is final.
+#[derive(Debug)]
+struct Placed {
+    target: PathBuf,
+    /// Where the file it replaced waits, until [`OutputDir::finalize`] removes it.
+    backup: Option<PathBuf>,
+    /// The journal entry that undoes the placing.
+    key: u64,
 }
 
 /// An output folder written as one transaction: files are staged with [`OutputDir::write`]
@@ -190,27 +271,32 @@ struct Staged {
 ///
 /// Commit renames each staged file into place, keeping any file it replaces under a backup
 /// name until all renames succeeded; if one fails, the files already placed are removed and
-/// the replaced ones restored, so the folder is as before the run.
+/// the replaced ones restored, so the folder is as before the run. Between placing and
+/// finalizing ([`super::output::Outputs::commit_then`]) the run can still be undone whole.
 #[derive(Debug)]
 pub struct OutputDir {
     dir: PathBuf,
-    /// Folders this transaction created, outermost first.
-    created: Vec<PathBuf>,
+    /// Folders this transaction created, outermost first, with their journal entries.
+    created: Vec<(PathBuf, u64)>,
     staged: Vec<Staged>,
+    placed: Vec<Placed>,
     committed: bool,
 }
 
 impl OutputDir {
-    /// Opens (creating if needed) the output folder `dir`.
+    /// Opens (creating if needed) the output folder `dir`, and sweeps the temporary files that
+    /// dead processes left there ([`cleanup::sweep_stale`]).
     pub fn begin(dir: impl AsRef<Path>) -> Result<OutputDir, OutputError> {
         let dir = dir.as_ref().to_path_buf();
         let mut out = OutputDir {
             dir: dir.clone(),
             created: Vec::new(),
             staged: Vec::new(),
+            placed: Vec::new(),
             committed: false,
         };
         out.create_dirs(&dir)?;
+        cleanup::sweep_stale(&dir);
         Ok(out)
     }
 
@@ -225,8 +311,16 @@ impl OutputDir {
             }
         }
         for m in missing.into_iter().rev() {
-            fs::create_dir(&m).map_err(io_error(&m, "create the folder"))?;
-            self.created.push(m);
+            let made = cleanup::with_journal(|j| match fs::create_dir(&m) {
+                Ok(()) => Ok(Some(j.add(Undo::RemoveDir(m.clone())))),
+                // Another run made it first: it is theirs, not ours to remove.
+                Err(e) if e.kind() == io::ErrorKind::AlreadyExists && m.is_dir() => Ok(None),
+                Err(e) => Err(e),
+            })
+            .map_err(io_error(&m, "create the folder"))?;
+            if let Some(key) = made {
+                self.created.push((m, key));
+            }
         }
         Ok(())
     }
@@ -241,32 +335,47 @@ impl OutputDir {
         Ok(self.dir.join(check_name(name)?))
     }
 
-    /// Stages the file `name` (a relative path inside the folder), written by `write`.
+    /// Stages the file `name` (a relative path inside the folder), written by `write`. What
+    /// the name is decides how ([`target::resolve`]): a character device or FIFO is written
+    /// now, directly; a folder or an input of the run is refused.
     pub fn write(
         &mut self,
         name: &str,
         write: impl FnOnce(&mut dyn Write) -> io::Result<()>,
     ) -> Result<PathBuf, OutputError> {
-        let target = self.target(name)?;
-        if let Some(parent) = target.parent() {
-            let parent = parent.to_path_buf();
-            self.create_dirs(&parent)?;
-        }
+        let named = self.target(name)?;
+        let parent = parent_of(&named).to_path_buf();
+        self.create_dirs(&parent)?;
+        let target = match target::resolve(&named)? {
+            Target::Stream(path) => {
+                write_stream(&path, write)?;
+                return Ok(named);
+            }
+            Target::Replace(path) => path,
+        };
         if self.staged.iter().any(|s| s.target == target) {
             return Err(OutputError::BadName {
                 name: format!("{name} (written twice)"),
             });
         }
-        let mut file = AtomicFile::create(&target)?;
+        let mut file = match AtomicFile::create(&target) {
+            // A run that failed at the same moment removed the folder it had created.
+            Err(OutputError::Io { cause, .. }) if cause.kind() == io::ErrorKind::NotFound => {
+                self.create_dirs(parent_of(&target))?;
+                AtomicFile::create(&target)?
+            }
+            other => other?,
+        };
         write(&mut file).map_err(io_error(&target, "write"))?;
-        let temp = file.finish_staged()?;
+        file.finish_staged()?;
         // The transaction owns the temporary file from here.
-        file.temp = PathBuf::new();
+        let (temp, key) = file.into_staged();
         self.staged.push(Staged {
             temp,
             target: target.clone(),
+            key,
         });
-        Ok(target)
+        Ok(named)
     }
 
     /// Stages `bytes` as `name`.
@@ -274,50 +383,102 @@ impl OutputDir {
         self.write(name, |w| w.write_all(bytes))
     }
 
-    /// Renames every staged file into place; returns their paths. See the type's docs for
-    /// what happens when a rename fails.
-    pub fn commit(mut self) -> Result<Vec<PathBuf>, OutputError> {
-        let mut placed: Vec<(PathBuf, Option<PathBuf>)> = Vec::new();
-        let mut failure = None;
-        for s in &self.staged {
-            let backup = if s.target.exists() {
-                let backup = temp_path_for(&s.target);
-                if let Err(e) = fs::rename(&s.target, &backup) {
-                    failure = Some(io_error(&s.target, "move the old file aside")(e));
-                    break;
+    /// Renames every staged file into place, keeping the files they replace aside; on a
+    /// failure, undoes what it placed. The caller holds the folder's lock ([`lock_folder`]).
+    pub(crate) fn place(&mut self) -> Result<(), OutputError> {
+        for s in std::mem::take(&mut self.staged) {
+            let placed = cleanup::with_journal(|j| {
+                let backup = if fs::symlink_metadata(&s.target).is_ok() {
+                    let backup = temp_path_for(&s.target, true);
+                    fs::rename(&s.target, &backup)
+                        .map_err(io_error(&s.target, "move the old file aside"))?;
+                    Some(backup)
+                } else {
+                    None
+                };
+                if let Err(e) = fs::rename(&s.temp, &s.target) {
+                    if let Some(b) = &backup {
+                        let _ = fs::rename(b, &s.target);
+                    }
+                    return Err(io_error(&s.target, "rename into place")(e));
                 }
-                Some(backup)
-            } else {
-                None
-            };
-            if let Err(e) = fs::rename(&s.temp, &s.target) {
-                if let Some(b) = &backup {
-                    let _ = fs::rename(b, &s.target);
+                j.remove(s.key);
+                let key = j.add(match &backup {
+                    Some(b) => Undo::Restore {
+                        backup: b.clone(),
+                        target: s.target.clone(),
+                    },
+                    None => Undo::RemoveFile(s.target.clone()),
+                });
+                Ok(Placed {
+                    target: s.target.clone(),
+                    backup,
+                    key,
+                })
+            });
+            match placed {
+                Ok(p) => self.placed.push(p),
+                Err(e) => {
+                    // Put the unplaced one back for Drop to remove; undo the placed ones.
+                    self.staged.push(s);
+                    self.rollback();
+                    return Err(e);
                 }
-                failure = Some(io_error(&s.target, "rename into place")(e));
-                break;
             }
-            placed.push((s.target.clone(), backup));
         }
-        if let Some(err) = failure {
-            for (target, backup) in placed.into_iter().rev() {
-                let _ = fs::remove_file(&target);
-                if let Some(b) = backup {
-                    let _ = fs::rename(b, &target);
+        Ok(())
+    }
+
+    /// Undoes [`OutputDir::place`]: removes the placed files and puts back the ones they
+    /// replaced.
+    pub(crate) fn rollback(&mut self) {
+        cleanup::with_journal(|j| {
+            for p in self.placed.drain(..).rev() {
+                match &p.backup {
+                    Some(b) => {
+                        let _ = fs::rename(b, &p.target);
+                    }
+                    None => {
+                        let _ = fs::remove_file(&p.target);
+                    }
                 }
+                j.remove(p.key);
             }
-            return Err(err); // Drop removes the remaining temporary files and new folders.
-        }
-        for (_, backup) in &placed {
-            if let Some(b) = backup {
-                let _ = fs::remove_file(b);
+        });
+    }
+
+    /// The paths placed so far.
+    pub(crate) fn placed_paths(&self) -> Vec<PathBuf> {
+        self.placed.iter().map(|p| p.target.clone()).collect()
+    }
+
+    /// Makes the placed files final: removes the replaced ones; returns the paths placed.
+    pub(crate) fn finalize(&mut self) -> Vec<PathBuf> {
+        let placed = cleanup::with_journal(|j| {
+            for p in &self.placed {
+                if let Some(b) = &p.backup {
+                    let _ = fs::remove_file(b);
+                }
+                j.remove(p.key);
             }
-        }
-        for (target, _) in &placed {
-            sync_parent(target);
+            for (_, key) in &self.created {
+                j.remove(*key);
+            }
+            std::mem::take(&mut self.placed)
+        });
+        for p in &placed {
+            sync_parent(&p.target);
         }
         self.committed = true;
-        Ok(placed.into_iter().map(|(t, _)| t).collect())
+        placed.into_iter().map(|p| p.target).collect()
+    }
+
+    /// Renames every staged file into place (holding the folder's lock); returns their paths.
+    /// See the type's docs for what happens when a rename fails.
+    pub fn commit(mut self) -> Result<Vec<PathBuf>, OutputError> {
+        let _lock = lock_folder(&self.dir);
+        self.place()?;
+        Ok(self.finalize())
     }
 }
 
@@ -326,13 +487,18 @@ impl Drop for OutputDir {
         if self.committed {
             return;
         }
-        for s in &self.staged {
-            let _ = fs::remove_file(&s.temp);
-        }
-        for d in self.created.iter().rev() {
-            // Only empty folders go; anything else there was not ours.
-            let _ = fs::remove_dir(d);
-        }
+        self.rollback();
+        cleanup::with_journal(|j| {
+            for s in &self.staged {
+                let _ = fs::remove_file(&s.temp);
+                j.remove(s.key);
+            }
+            for (d, key) in self.created.iter().rev() {
+                // Only empty folders go; anything else there was not ours.
+                let _ = fs::remove_dir(d);
+                j.remove(*key);
+            }
+        });
     }
 }
 

@@ -338,6 +338,15 @@ pub enum OutputError {
         /// The name given.
         name: String,
     },
+    /// An output the command refuses to write (exit code 2: the command line is at fault): a
+    /// folder named as a file, an output that is one of the run's inputs, a block device.
+    #[error("{}: {why}", path.display())]
+    Refused {
+        /// The output as given.
+        path: PathBuf,
+        /// Why, and what to do instead.
+        why: String,
+    },
     /// Columns of different lengths handed to the CSV writer.
     #[error("column {name:?} has {found} values, expected {expected} like the first column")]
     RaggedColumns {

@@ -5,7 +5,9 @@
 //! | 0 | success |
 //! | 1 | internal failure: a bug or an unexpected condition (please report it) |
 //! | 2 | bad usage or bad input: wrong flags (clap also exits 2), or an input file the tool refuses ([`InputError`]); fix the command line or the file |
-//! | 3 | an output could not be written (disk full, no permission); nothing was left behind |
+//! | 3 | an output could not be written (disk full, no permission, standard output full); nothing was left behind |
+//! | 141 | standard output was closed by its reader (`gyroaid … \| head -1`): no message, and the files of the run are removed again, as for 3 (128 + SIGPIPE, what a shell reports for a Unix tool stopped by a closed pipe) |
+//! | 129, 130, 143 | stopped by SIGHUP, SIGINT, SIGTERM: the files being written are removed ([`super::cleanup`]) |
 //!
 //! `main` calls `run`, prints the error once as `gyroaid: error: <message>` and exits with
 //! [`exit_code`] of it.
@@ -20,6 +22,9 @@ pub const INTERNAL: i32 = 1;
 pub const BAD_INPUT: i32 = 2;
 /// An output could not be written.
 pub const OUTPUT_FAILED: i32 = 3;
+
+/// Standard output was closed by its reader.
+pub const BROKEN_PIPE: i32 = 141;
 
 /// A usage problem found after parsing the flags (two flags that exclude each other, a value
 /// out of range): exit code [`BAD_INPUT`].
@@ -43,6 +48,10 @@ pub fn exit_code(err: &anyhow::Error) -> i32 {
             || cause.is::<gyroaid_analysis::levels::LevelError>()
             || cause.is::<gyroaid_analysis::delay::DelayError>()
             || cause.is::<gyroaid_core::Error>()
+            || matches!(
+                cause.downcast_ref::<OutputError>(),
+                Some(OutputError::Refused { .. })
+            )
         {
             return BAD_INPUT;
         }

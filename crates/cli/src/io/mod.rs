@@ -16,13 +16,18 @@
 //!   top of
 //! - [`atomic`]: atomic file writes and output-folder staging;
 //! - [`csv_out`]: CSV with unit headers, fast float formatting;
-//! - [`json`]: JSON results with units in their keys.
+//! - [`json`]: JSON results with units in their keys;
+//! - [`target`]: what an output path is (file, folder, device, link, one of the inputs) and
+//!   how it may be written;
+//! - [`cleanup`]: the journal a signal handler undoes on SIGINT/SIGTERM/SIGHUP, and the sweep
+//!   of temporary files that dead processes left behind.
 //!
 //! And: [`progress`], a terminal progress bar for [`gyroaid_analysis::progress::Progress`];
 //! [`exit`], the exit-code scheme.
 
 pub mod args;
 pub mod atomic;
+pub mod cleanup;
 pub mod csv_in;
 pub mod csv_out;
 mod error;
@@ -32,6 +37,7 @@ pub mod log;
 pub mod output;
 pub mod platform;
 pub mod progress;
+pub mod target;
 pub mod time;
 pub mod units;
 

@@ -17,17 +17,37 @@ pub fn is_stdout(path: &Path) -> bool {
     path.as_os_str() == "-"
 }
 
-/// Writes text to standard output (a closed pipe is an output error, not a panic).
-pub fn print_text(text: &str) -> Result<(), OutputError> {
+/// The one writer of standard output: every byte the CLI prints goes through here. A full
+/// disk is an [`OutputError`] (exit code 3); a closed pipe too, which `main` turns into a
+/// quiet exit ([`is_broken_pipe`]) — never a panic as with `print!`.
+pub fn write_stdout(
+    write: impl FnOnce(&mut dyn Write) -> std::io::Result<()>,
+) -> Result<(), OutputError> {
     let stdout = std::io::stdout();
-    let mut lock = stdout.lock();
-    lock.write_all(text.as_bytes())
+    let mut lock = std::io::BufWriter::with_capacity(1 << 20, stdout.lock());
+    write(&mut lock)
         .and_then(|_| lock.flush())
         .map_err(|cause| OutputError::Io {
             path: PathBuf::from("<stdout>"),
             action: "write",
             cause,
         })
+}
+
+/// Writes text to standard output ([`write_stdout`]).
+pub fn print_text(text: &str) -> Result<(), OutputError> {
+    write_stdout(|w| w.write_all(text.as_bytes()))
+}
+
+/// Whether an error is standard output's reader having gone away (`gyroaid … | head -1`).
+pub fn is_broken_pipe(err: &anyhow::Error) -> bool {
+    err.chain().any(|cause| {
+        matches!(
+            cause.downcast_ref::<OutputError>(),
+            Some(OutputError::Io { path, cause, .. })
+                if path.as_os_str() == "<stdout>" && cause.kind() == std::io::ErrorKind::BrokenPipe
+        )
+    })
 }
 
 /// Whether a path names a gzip file (`.gz`).
@@ -72,6 +92,12 @@ impl Outputs {
     /// The output folder `dir` (created if missing, removed again if the run fails), to stage
     /// files into by name.
     pub fn folder(&mut self, dir: &Path) -> Result<&mut OutputDir, OutputError> {
+        if is_stdout(dir) {
+            return Err(OutputError::Refused {
+                path: dir.to_path_buf(),
+                why: "standard output cannot hold a folder of files; name a folder".into(),
+            });
+        }
         let index = match self.dirs.iter().position(|d| d.path() == dir) {
             Some(i) => i,
             None => {
@@ -99,7 +125,16 @@ impl Outputs {
             Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
             _ => PathBuf::from("."),
         };
-        self.folder(&parent)?.write(&name, write)
+        self.folder(&parent)?
+            .write(&name, write)
+            .map_err(|e| match e {
+                // Named as the user typed it, not as `./name`.
+                OutputError::Refused { why, .. } => OutputError::Refused {
+                    path: path.to_path_buf(),
+                    why,
+                },
+                e => e,
+            })
     }
 
     /// Stages `bytes` as the file `path`.
@@ -117,15 +152,7 @@ impl Outputs {
     ) -> Result<(), OutputError> {
         let gzip = is_gzip(path);
         if is_stdout(path) {
-            let stdout = std::io::stdout();
-            let mut lock = std::io::BufWriter::with_capacity(1 << 20, stdout.lock());
-            write_maybe_gzip(&mut lock, gzip, write)
-                .and_then(|_| lock.flush())
-                .map_err(|cause| OutputError::Io {
-                    path: PathBuf::from("<stdout>"),
-                    action: "write",
-                    cause,
-                })
+            write_stdout(|w| write_maybe_gzip(w, gzip, write))
         } else {
             self.write(path, |w| write_maybe_gzip(w, gzip, write))
                 .map(|_| ())
@@ -134,11 +161,47 @@ impl Outputs {
 
     /// Renames every staged file into place; returns their paths.
     pub fn commit(self) -> Result<Vec<PathBuf>, OutputError> {
-        let mut placed = Vec::new();
-        for d in self.dirs {
-            placed.extend(d.commit()?);
+        self.commit_then(|_| Ok(()))
+    }
+
+    /// Renames every staged file into place, then runs `after` (printing the result): if it
+    /// fails (standard output full or closed), every file placed is removed again and the
+    /// files they replaced are put back, so an exit code 3 leaves nothing behind.
+    ///
+    /// The output folders are locked, in one order, from placing to the end: a second run
+    /// committing into the same folder waits, and each folder ends as the complete output of
+    /// one run.
+    pub fn commit_then(
+        mut self,
+        after: impl FnOnce(&[PathBuf]) -> Result<(), OutputError>,
+    ) -> Result<Vec<PathBuf>, OutputError> {
+        let mut folders: Vec<PathBuf> = self
+            .dirs
+            .iter()
+            .map(|d| std::fs::canonicalize(d.path()).unwrap_or_else(|_| d.path().to_path_buf()))
+            .collect();
+        folders.sort();
+        folders.dedup();
+        let _locks: Vec<_> = folders
+            .iter()
+            .filter_map(|f| super::atomic::lock_folder(f))
+            .collect();
+        for i in 0..self.dirs.len() {
+            if let Err(e) = self.dirs[i].place() {
+                for d in &mut self.dirs[..i] {
+                    d.rollback();
+                }
+                return Err(e); // Drop removes the staged files and the new folders.
+            }
         }
-        Ok(placed)
+        let placed: Vec<PathBuf> = self.dirs.iter().flat_map(|d| d.placed_paths()).collect();
+        if let Err(e) = after(&placed) {
+            for d in &mut self.dirs {
+                d.rollback();
+            }
+            return Err(e);
+        }
+        Ok(self.dirs.iter_mut().flat_map(|d| d.finalize()).collect())
     }
 }
 

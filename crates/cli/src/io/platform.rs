@@ -24,6 +24,7 @@ pub fn load_platform(path: Option<&Path>) -> anyhow::Result<LoadedPlatform> {
     let file = match path {
         None => PlatformFile::paper_default(),
         Some(path) => {
+            super::target::note_input(path);
             let text = std::fs::read_to_string(path).map_err(|e| {
                 UsageError(format!(
                     "cannot read the platform file {}: {e}",

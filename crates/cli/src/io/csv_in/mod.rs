@@ -129,6 +129,7 @@ pub fn open_table<'p>(
     match input {
         Input::Path(path) => {
             let file = File::open(path).map_err(io_err)?;
+            crate::io::target::note_input(path);
             let size = file.metadata().map(|m| m.len()).ok();
             let gzip = path
                 .extension()

@@ -1,0 +1,415 @@
+//! The hostile-input suite (issue 17): outputs that never destroy what they replace, no panics
+//! or aborts, bounded messages. Every case runs the real binary in a temporary folder of its
+//! own, on files it makes there; device nodes are made there too (`mknod` as root, else a FIFO
+//! from `mkfifo`), never the machine's `/dev` (only `/dev/full` is opened, as a full standard
+//! output, and those cases print a skip notice where it is missing).
+
+use std::fs;
+use std::path::Path;
+use std::process::{Command, Output, Stdio};
+
+use gyroaid_testkit::cmd::gyroaid;
+
+/// Names in a folder, hidden temporary files included.
+fn names(dir: &Path) -> Vec<String> {
+    let mut v: Vec<String> = fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    v.sort();
+    v
+}
+
+/// Runs `gyroaid args…` in `dir`.
+fn run_in(dir: &Path, args: &[&str]) -> Output {
+    gyroaid().current_dir(dir).args(args).output().unwrap()
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+/// A temporary folder with a 1 s simulated log `s.csv`.
+fn with_log() -> tempfile::TempDir {
+    let tmp = tempfile::tempdir().unwrap();
+    let o = run_in(
+        tmp.path(),
+        &["-q", "simulate", "--duration", "1", "--out", "s.csv"],
+    );
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    tmp
+}
+
+fn assert_refused(o: &Output, needle: &str) {
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(o));
+    assert!(stderr(o).contains(needle), "{}", stderr(o));
+    assert!(!stderr(o).contains("panicked"), "{}", stderr(o));
+}
+
+/// A folder named as a single-file output is refused and left as it was.
+#[test]
+fn a_folder_named_as_a_file_output_is_refused() {
+    let tmp = with_log();
+    let d = tmp.path().join("d");
+    fs::create_dir(&d).unwrap();
+    fs::write(d.join("f"), "x").unwrap();
+    let cases: &[&[&str]] = &[
+        &["simulate", "--duration", "1", "--out", "d"],
+        &["filter", "s.csv", "--out", "d"],
+        &["filter", "s.csv", "--out", "f.csv", "--report", "d"],
+        &["tune", "s.csv", "--out", "d"],
+        &["platform", "--out", "d"],
+    ];
+    for args in cases {
+        let o = run_in(tmp.path(), args);
+        assert_refused(&o, "d: is a folder");
+        assert_eq!(names(&d), vec!["f"], "{args:?}");
+        assert_eq!(fs::read_to_string(d.join("f")).unwrap(), "x");
+    }
+    assert_eq!(names(tmp.path()), vec!["d", "s.csv"], "nothing else left");
+}
+
+/// A folder output named `-` is refused (standard output holds one stream, not a folder).
+#[test]
+fn a_folder_output_cannot_be_standard_output() {
+    let tmp = with_log();
+    let o = run_in(
+        tmp.path(),
+        &["noise", "s.csv", "--columns", "gyro_x", "--out", "-"],
+    );
+    assert_refused(&o, "standard output cannot hold a folder");
+    assert_eq!(names(tmp.path()), vec!["s.csv"]);
+}
+
+/// An output that is an input, by any spelling or link, is refused and the input kept.
+#[test]
+fn an_output_equal_to_an_input_is_refused() {
+    let tmp = with_log();
+    let before = fs::read(tmp.path().join("s.csv")).unwrap();
+    fs::create_dir(tmp.path().join("sub")).unwrap();
+    fs::hard_link(tmp.path().join("s.csv"), tmp.path().join("hard.csv")).unwrap();
+    #[cfg(unix)]
+    std::os::unix::fs::symlink("s.csv", tmp.path().join("soft.csv")).unwrap();
+    let p = run_in(tmp.path(), &["platform", "--out", "p.toml"]);
+    assert_eq!(p.status.code(), Some(0));
+    let platform = fs::read(tmp.path().join("p.toml")).unwrap();
+    let mut cases: Vec<Vec<&str>> = vec![
+        vec!["filter", "s.csv", "--out", "s.csv"],
+        vec!["filter", "s.csv", "--out", "./s.csv"],
+        vec!["filter", "s.csv", "--out", "sub/../s.csv"],
+        vec!["filter", "s.csv", "--out", "hard.csv"],
+        vec!["filter", "s.csv", "--out", "f.csv", "--report", "s.csv"],
+        vec!["tune", "s.csv", "--out", "s.csv"],
+        vec![
+            "simulate",
+            "--duration",
+            "1",
+            "--platform",
+            "p.toml",
+            "--out",
+            "p.toml",
+        ],
+        vec!["filter", "s.csv", "--platform", "p.toml", "--out", "p.toml"],
+    ];
+    if cfg!(unix) {
+        cases.push(vec!["filter", "s.csv", "--out", "soft.csv"]);
+    }
+    for args in &cases {
+        let o = run_in(tmp.path(), args);
+        assert_refused(&o, "writing it would destroy the input");
+        assert_eq!(
+            fs::read(tmp.path().join("s.csv")).unwrap(),
+            before,
+            "{args:?}"
+        );
+        assert_eq!(fs::read(tmp.path().join("p.toml")).unwrap(), platform);
+        assert!(!tmp.path().join("f.csv").exists(), "{args:?}");
+    }
+}
+
+/// A noise output folder holding its own input: the input is not replaced.
+#[test]
+fn a_file_of_an_output_folder_equal_to_the_input_is_refused() {
+    let tmp = with_log();
+    let o = run_in(
+        tmp.path(),
+        &["-q", "noise", "s.csv", "--columns", "gyro_x", "--out", "n"],
+    );
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let psd = tmp.path().join("n/psd.csv");
+    let before = fs::read(&psd).unwrap();
+    let o = run_in(
+        tmp.path(),
+        &[
+            "noise",
+            "n/psd.csv",
+            "--columns",
+            "psd_gyro_x",
+            "--rate",
+            "1",
+            "--out",
+            "n",
+        ],
+    );
+    assert_ne!(o.status.code(), Some(0));
+    assert!(!stderr(&o).contains("panicked"));
+    assert_eq!(fs::read(&psd).unwrap(), before);
+    assert_eq!(
+        names(&tmp.path().join("n")),
+        vec!["adev.csv", "psd.csv", "results.json"]
+    );
+}
+
+/// Makes a character device like /dev/null in `dir` (root), else a FIFO; returns its path and
+/// whether it is a FIFO.
+#[cfg(unix)]
+fn make_node(dir: &Path, name: &str) -> (std::path::PathBuf, bool) {
+    let path = dir.join(name);
+    let root = Command::new("id")
+        .arg("-u")
+        .output()
+        .map(|o| o.stdout == b"0\n");
+    if root.unwrap_or(false) {
+        let ok = Command::new("mknod")
+            .args(["-m", "666"])
+            .arg(&path)
+            .args(["c", "1", "3"])
+            .status()
+            .is_ok_and(|s| s.success());
+        if ok {
+            return (path, false);
+        }
+    }
+    eprintln!("note: not root (or no mknod): testing the device case on a FIFO");
+    let ok = Command::new("mkfifo")
+        .arg(&path)
+        .status()
+        .is_ok_and(|s| s.success());
+    assert!(ok, "mkfifo failed");
+    (path, true)
+}
+
+/// A character device or a FIFO given as the output is written to, never replaced.
+#[cfg(unix)]
+#[test]
+fn devices_and_fifos_are_written_not_replaced() {
+    use std::os::unix::fs::FileTypeExt;
+    let tmp = with_log();
+    let (node, fifo) = make_node(tmp.path(), "null");
+    let reader = fifo.then(|| {
+        let node = node.clone();
+        std::thread::spawn(move || fs::read(node).unwrap())
+    });
+    let o = run_in(tmp.path(), &["-q", "filter", "s.csv", "--out", "null"]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    if let Some(r) = reader {
+        let got = r.join().unwrap();
+        assert!(got.starts_with(b"t[s],"), "the FIFO's reader got the CSV");
+    }
+    let kind = fs::symlink_metadata(&node).unwrap().file_type();
+    assert!(kind.is_char_device() || kind.is_fifo(), "still a node");
+    assert_eq!(
+        names(tmp.path()),
+        vec!["null", "s.csv"],
+        "no temporary files"
+    );
+
+    // A FIFO always (any user can make one).
+    let pipe = tmp.path().join("pipe");
+    assert!(
+        Command::new("mkfifo")
+            .arg(&pipe)
+            .status()
+            .unwrap()
+            .success()
+    );
+    let reader = {
+        let pipe = pipe.clone();
+        std::thread::spawn(move || fs::read(pipe).unwrap())
+    };
+    let o = run_in(tmp.path(), &["-q", "platform", "--out", "pipe"]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    assert!(
+        String::from_utf8(reader.join().unwrap())
+            .unwrap()
+            .contains("[filter]")
+    );
+    assert!(fs::symlink_metadata(&pipe).unwrap().file_type().is_fifo());
+}
+
+/// A symbolic link given as the output keeps being a link; its target is replaced (or made).
+#[cfg(unix)]
+#[test]
+fn a_symlink_output_replaces_its_target_and_stays_a_link() {
+    let tmp = with_log();
+    fs::create_dir(tmp.path().join("real")).unwrap();
+    fs::write(tmp.path().join("real/f.csv"), "old").unwrap();
+    std::os::unix::fs::symlink("real/f.csv", tmp.path().join("link.csv")).unwrap();
+    std::os::unix::fs::symlink("real/new.csv", tmp.path().join("dangling.csv")).unwrap();
+    for (link, target) in [("link.csv", "real/f.csv"), ("dangling.csv", "real/new.csv")] {
+        let o = run_in(tmp.path(), &["-q", "filter", "s.csv", "--out", link]);
+        assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+        let meta = fs::symlink_metadata(tmp.path().join(link)).unwrap();
+        assert!(meta.file_type().is_symlink(), "{link} is still a link");
+        assert!(
+            fs::read_to_string(tmp.path().join(target))
+                .unwrap()
+                .starts_with("t[s],")
+        );
+    }
+    assert_eq!(names(&tmp.path().join("real")), vec!["f.csv", "new.csv"]);
+}
+
+/// The binary as a plain `std` command (whose standard output can be set).
+fn bin() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_gyroaid"))
+}
+
+/// `/dev/full` as standard output, or `None` (with a notice) where it does not exist.
+fn dev_full() -> Option<fs::File> {
+    match fs::OpenOptions::new().write(true).open("/dev/full") {
+        Ok(f) => Some(f),
+        Err(_) => {
+            eprintln!("skipped: no /dev/full to stand for a full standard output");
+            None
+        }
+    }
+}
+
+/// Runs `args` in `dir` with standard output full.
+fn run_full(dir: &Path, args: &[&str]) -> Option<Output> {
+    let full = dev_full()?;
+    Some(
+        bin()
+            .current_dir(dir)
+            .args(args)
+            .stdout(full)
+            .output()
+            .unwrap(),
+    )
+}
+
+/// Runs `args` in `dir` with a standard output whose reader has already gone: the write end
+/// of a pipe whose only reader, `true`, has exited.
+fn run_closed(dir: &Path, args: &[&str]) -> Output {
+    let mut reader = Command::new("true").stdin(Stdio::piped()).spawn().unwrap();
+    let writer = reader.stdin.take().unwrap();
+    reader.wait().unwrap();
+    bin()
+        .current_dir(dir)
+        .args(args)
+        .stdout(Stdio::from(writer))
+        .output()
+        .unwrap()
+}
+
+/// A full standard output is exit 3 with one message (never a panic), and the run's files are
+/// removed again; the file an output replaced is put back.
+#[test]
+fn a_full_stdout_is_exit_3_and_leaves_nothing() {
+    let tmp = with_log();
+    fs::write(tmp.path().join("old.csv"), "old").unwrap();
+    let cases: &[(&[&str], &[&str])] = &[
+        (&["tune", "s.csv"], &[]),
+        (&["platform"], &[]),
+        (&["filter", "s.csv", "--out", "f.csv"], &["f.csv"]),
+        (&["--json", "filter", "s.csv", "--out", "f.csv"], &["f.csv"]),
+        (&["--json", "filter", "s.csv", "--out", "old.csv"], &[]),
+        (
+            &[
+                "--json",
+                "noise",
+                "s.csv",
+                "--columns",
+                "gyro_x",
+                "--out",
+                "n",
+            ],
+            &["n"],
+        ),
+        (
+            &["response", "--filter", "kalman", "--sweep", "1:100:1000"],
+            &[],
+        ),
+        (
+            &["--json", "simulate", "--duration", "1", "--out", "sim.csv"],
+            &["sim.csv"],
+        ),
+        (&["simulate", "--duration", "1", "--out", "-"], &[]),
+    ];
+    for (args, gone) in cases {
+        let Some(o) = run_full(tmp.path(), args) else {
+            return;
+        };
+        assert_eq!(o.status.code(), Some(3), "{args:?}: {}", stderr(&o));
+        assert_eq!(
+            stderr(&o),
+            "gyroaid: error: <stdout>: cannot write: No space left on device (os error 28)\n",
+            "{args:?}"
+        );
+        for g in *gone {
+            assert!(!tmp.path().join(g).exists(), "{args:?} left {g}");
+        }
+        assert_eq!(
+            fs::read_to_string(tmp.path().join("old.csv")).unwrap(),
+            "old"
+        );
+        assert_eq!(names(tmp.path()), vec!["old.csv", "s.csv"], "{args:?}");
+    }
+}
+
+/// A closed standard output (`| head`) is a quiet exit 141, never a panic or exit 1.
+#[test]
+fn a_closed_stdout_is_a_quiet_exit() {
+    let tmp = with_log();
+    let cases: &[&[&str]] = &[
+        &["tune", "s.csv"],
+        &["platform"],
+        &["response", "--filter", "kalman", "--sweep", "1:100:1000"],
+        &["filter", "s.csv", "--out", "f.csv"],
+        &["filter", "s.csv", "--out", "-"],
+        &["simulate", "--duration", "1", "--out", "-"],
+    ];
+    for args in cases {
+        let o = run_closed(tmp.path(), args);
+        assert_eq!(o.status.code(), Some(141), "{args:?}: {}", stderr(&o));
+        assert_eq!(stderr(&o), "", "{args:?}: quiet");
+        assert_eq!(names(tmp.path()), vec!["s.csv"], "{args:?}");
+    }
+}
+
+/// No `print!`/`println!` in the command's sources: standard output has one writer
+/// (`io::output::write_stdout`), which returns errors instead of panicking.
+#[test]
+fn the_cli_has_one_stdout_writer() {
+    fn visit(dir: &Path, found: &mut Vec<String>) {
+        for e in fs::read_dir(dir).unwrap() {
+            let p = e.unwrap().path();
+            if p.is_dir() {
+                visit(&p, found);
+            } else if p.extension().is_some_and(|x| x == "rs") {
+                let text = fs::read_to_string(&p).unwrap();
+                // The unit tests may print their skip notices.
+                let code_part = text.split("#[cfg(test)]").next().unwrap_or("");
+                for (i, line) in code_part.lines().enumerate() {
+                    let code = line.split("//").next().unwrap_or("");
+                    for m in ["print!(", "println!(", "eprint!(", "eprintln!(", "stdout()"] {
+                        let hit = code.match_indices(m).any(|(at, _)| {
+                            !code[..at].ends_with(|c: char| c.is_alphanumeric() || c == '_')
+                        });
+                        if hit && !(m == "stdout()" && p.ends_with("io/output.rs")) {
+                            found.push(format!("{}:{}: {line}", p.display(), i + 1));
+                        }
+                    }
+                }
+            }
+        }
+    }
+    let mut found = Vec::new();
+    visit(Path::new("src"), &mut found);
+    assert!(
+        found.is_empty(),
+        "direct terminal writes:\n{}",
+        found.join("\n")
+    );
+}
