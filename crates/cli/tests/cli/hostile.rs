@@ -413,3 +413,163 @@ fn the_cli_has_one_stdout_writer() {
         found.join("\n")
     );
 }
+
+/// The columns an output folder of `noise` was written for, read from each of its files.
+fn noise_columns(dir: &Path) -> Vec<String> {
+    let mut found = Vec::new();
+    for (file, column) in [
+        ("psd.csv", "gyro_x"),
+        ("psd.csv", "gyro_y"),
+        ("adev.csv", "gyro_x"),
+        ("adev.csv", "gyro_y"),
+        ("results.json", "gyro_x"),
+        ("results.json", "gyro_y"),
+    ] {
+        let text = fs::read_to_string(dir.join(file)).unwrap_or_default();
+        if text.contains(column) {
+            found.push(format!("{file}:{column}"));
+        }
+    }
+    found
+}
+
+/// Many runs at once writing one folder (existing, then new): every run exits 0, and the
+/// folder is the complete output of one of them (all three files, of one column), with no
+/// temporary file left.
+#[test]
+fn concurrent_runs_on_one_folder_lose_nothing() {
+    const RUNS: usize = 32;
+    let tmp = with_log();
+    fs::create_dir(tmp.path().join("out")).unwrap();
+    for folder in ["out", "new"] {
+        let children: Vec<_> = (0..RUNS)
+            .map(|i| {
+                let column = if i % 2 == 0 { "gyro_x" } else { "gyro_y" };
+                bin()
+                    .current_dir(tmp.path())
+                    .args(["-q", "noise", "s.csv", "--columns", column, "--out", folder])
+                    .stderr(Stdio::piped())
+                    .spawn()
+                    .unwrap()
+            })
+            .collect();
+        let mut failed = Vec::new();
+        for c in children {
+            let o = c.wait_with_output().unwrap();
+            if o.status.code() != Some(0) {
+                failed.push(stderr(&o));
+            }
+        }
+        assert!(
+            failed.is_empty(),
+            "{folder}: {} of {RUNS} failed: {failed:?}",
+            failed.len()
+        );
+        let dir = tmp.path().join(folder);
+        assert_eq!(
+            names(&dir),
+            vec!["adev.csv", "psd.csv", "results.json"],
+            "{folder}"
+        );
+        let columns = noise_columns(&dir);
+        let one_run = columns == ["psd.csv:gyro_x", "adev.csv:gyro_x", "results.json:gyro_x"]
+            || columns == ["psd.csv:gyro_y", "adev.csv:gyro_y", "results.json:gyro_y"];
+        assert!(one_run, "{folder} mixes runs: {columns:?}");
+    }
+}
+
+/// Waits until a staged temporary file appears in `dir` (the run is writing), up to 60 s.
+#[cfg(unix)]
+fn wait_for_temp(dir: &Path) -> bool {
+    for _ in 0..6000 {
+        if names(dir).iter().any(|n| n.ends_with(".tmp")) {
+            return true;
+        }
+        std::thread::sleep(std::time::Duration::from_millis(10));
+    }
+    false
+}
+
+/// SIGINT, SIGTERM and SIGHUP during a write remove the staged file (exit 128 + signal); the
+/// file a SIGKILL leaves is swept by the next run into the folder, and a file moved aside by a
+/// killed run is put back when its name is free.
+#[cfg(unix)]
+#[test]
+fn signals_leave_no_temporary_files() {
+    let tmp = with_log();
+    fs::write(tmp.path().join("keep.csv.gz"), "old").unwrap();
+    for (signal, code) in [("INT", Some(130)), ("TERM", Some(143)), ("HUP", Some(129))] {
+        let child = bin()
+            .current_dir(tmp.path())
+            .args([
+                "-q",
+                "simulate",
+                "--duration",
+                "1000",
+                "--out",
+                "keep.csv.gz",
+            ])
+            .spawn()
+            .unwrap();
+        assert!(
+            wait_for_temp(tmp.path()),
+            "SIG{signal}: the run never started writing"
+        );
+        let pid = child.id().to_string();
+        assert!(
+            Command::new("kill")
+                .args([&format!("-{signal}"), &pid])
+                .status()
+                .unwrap()
+                .success()
+        );
+        let o = child.wait_with_output().unwrap();
+        assert_eq!(o.status.code(), code, "SIG{signal}");
+        assert_eq!(
+            names(tmp.path()),
+            vec!["keep.csv.gz", "s.csv"],
+            "SIG{signal}"
+        );
+        assert_eq!(
+            fs::read_to_string(tmp.path().join("keep.csv.gz")).unwrap(),
+            "old"
+        );
+    }
+
+    let mut child = bin()
+        .current_dir(tmp.path())
+        .args([
+            "-q",
+            "simulate",
+            "--duration",
+            "1000",
+            "--out",
+            "keep.csv.gz",
+        ])
+        .spawn()
+        .unwrap();
+    assert!(wait_for_temp(tmp.path()));
+    child.kill().unwrap();
+    child.wait().unwrap();
+    assert_eq!(
+        names(tmp.path()).len(),
+        3,
+        "SIGKILL leaves its temporary file"
+    );
+    // A killed run's file moved aside, with its name free again.
+    fs::rename(
+        tmp.path().join("keep.csv.gz"),
+        tmp.path().join(".keep.csv.gz.4194305.9.old"),
+    )
+    .unwrap();
+    let o = run_in(
+        tmp.path(),
+        &["-q", "simulate", "--duration", "1", "--out", "other.csv"],
+    );
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    assert_eq!(names(tmp.path()), vec!["keep.csv.gz", "other.csv", "s.csv"]);
+    assert_eq!(
+        fs::read_to_string(tmp.path().join("keep.csv.gz")).unwrap(),
+        "old"
+    );
+}
