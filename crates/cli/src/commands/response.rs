@@ -116,6 +116,9 @@ pub fn run(args: &Args, ctx: &Context) -> anyhow::Result<()> {
     Ok(())
 }
 
+/// The most points `--sweep` takes (a Bode plot needs a few hundred).
+pub const MAX_SWEEP_POINTS: usize = 100_000;
+
 /// The frequencies asked for, each checked against Nyquist.
 fn frequencies(args: &Args, fs: f64) -> Result<Vec<f64>, UsageError> {
     let nyquist = fs / 2.0;
@@ -134,6 +137,12 @@ fn frequencies(args: &Args, fs: f64) -> Result<Vec<f64>, UsageError> {
         let n: usize = parts[2].trim().parse().map_err(|_| bad())?;
         if !(lo.is_finite() && hi.is_finite() && lo > 0.0 && hi > lo && n >= 2) {
             return Err(bad());
+        }
+        // Checked before anything is allocated: each point costs a few hundred bytes.
+        if n > MAX_SWEEP_POINTS {
+            return Err(UsageError(format!(
+                "--sweep {sweep:?}: at most {MAX_SWEEP_POINTS} points, got {n}"
+            )));
         }
         (0..n)
             .map(|i| lo * (hi / lo).powf(i as f64 / (n - 1) as f64))

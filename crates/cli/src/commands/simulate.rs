@@ -10,7 +10,7 @@ use std::path::PathBuf;
 
 use anyhow::Context as _;
 use gyroaid_analysis::sim::motion::{Motion, MotionFile, Tone, Waveform};
-use gyroaid_analysis::sim::{self, SimOptions};
+use gyroaid_analysis::sim::{self, ColumnData, SimOptions};
 use gyroaid_core::Axis;
 use gyroaid_core::units::RAD_PER_DEG;
 
@@ -132,6 +132,9 @@ fn motion_from_args(args: &Args) -> anyhow::Result<(Motion, String)> {
     Ok((motion, format!("sine rate: {}", words.join(", "))))
 }
 
+/// The most samples `simulate` writes in one run.
+pub const MAX_SAMPLES: usize = 40_000_000;
+
 /// Runs the simulation and writes the log: validate → [`sim::simulate`] → export.
 pub fn run(args: &Args, ctx: &Context) -> anyhow::Result<()> {
     let to_stdout = is_stdout(&args.out);
@@ -150,6 +153,15 @@ pub fn run(args: &Args, ctx: &Context) -> anyhow::Result<()> {
         .into());
     }
     let platform = load_platform(args.platform.as_deref())?.platform;
+    // Checked before allocating: the log is held in memory, about 75 bytes a sample.
+    let samples = (args.duration * platform.sample_rate_hz).round();
+    if samples > MAX_SAMPLES as f64 {
+        return Err(UsageError(format!(
+            "--duration {} s is {samples} samples at {} Hz; at most {MAX_SAMPLES} samples (about 3 GB of memory) are simulated at once: simulate shorter records",
+            args.duration, platform.sample_rate_hz
+        ))
+        .into());
+    }
     let (motion, motion_words) = motion_from_args(args)?;
     let options = SimOptions {
         duration_s: args.duration,
@@ -160,6 +172,21 @@ pub fn run(args: &Args, ctx: &Context) -> anyhow::Result<()> {
     let output = sim::simulate(&platform, &motion, &options, progress.as_ref())
         .context("simulating the platform")?;
     drop(progress);
+    // A motion too large for f64 (`--sine x:1e308:1`) gives infinite or NaN samples: refused,
+    // not written.
+    for c in output.columns() {
+        let ColumnData::Samples(values) = c.data else {
+            continue;
+        };
+        if let Some(i) = values.iter().position(|v| !(v * c.scale).is_finite()) {
+            return Err(UsageError(format!(
+                "the simulated column {} is not finite at sample {i} (t = {} s): the motion is too large for the arithmetic; use smaller amplitudes",
+                c.header(),
+                i as f64 / platform.sample_rate_hz
+            ))
+            .into());
+        }
+    }
 
     let n = output.len();
     let result = SimulateResult {

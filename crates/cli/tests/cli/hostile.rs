@@ -573,3 +573,43 @@ fn signals_leave_no_temporary_files() {
         "old"
     );
 }
+
+/// Limits checked before allocating: a sweep of 10⁹ points, a simulation of 2³¹ samples, and
+/// a motion whose samples overflow are refused with exit 2 (not an abort), writing nothing.
+#[test]
+fn limits_are_checked_before_allocating() {
+    let tmp = tempfile::tempdir().unwrap();
+    let cases: &[(&[&str], &str)] = &[
+        (
+            &[
+                "response",
+                "--filter",
+                "kalman",
+                "--sweep",
+                "1:100:1000000000",
+            ],
+            "at most 100000 points, got 1000000000",
+        ),
+        (
+            &["simulate", "--duration", "2684354.56", "--out", "s.csv"],
+            "at most 40000000 samples",
+        ),
+        (
+            &[
+                "simulate",
+                "--duration",
+                "1",
+                "--sine",
+                "x:1e308:1",
+                "--out",
+                "s.csv",
+            ],
+            "is not finite at sample",
+        ),
+    ];
+    for (args, needle) in cases {
+        let o = run_in(tmp.path(), args);
+        assert_refused(&o, needle);
+        assert!(names(tmp.path()).is_empty(), "{args:?}");
+    }
+}
