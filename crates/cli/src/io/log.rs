@@ -239,6 +239,18 @@ impl ColumnLogArgs {
         progress: &dyn Progress,
     ) -> anyhow::Result<Table> {
         let options = self.read.to_options()?;
+        if let Some((i, c)) = columns
+            .iter()
+            .enumerate()
+            .find(|(i, c)| columns[..*i].contains(c))
+        {
+            return Err(UsageError(format!(
+                "--columns names {c:?} twice (entries {} and {}); name each column once",
+                columns.iter().position(|x| x == c).unwrap_or(0) + 1,
+                i + 1
+            ))
+            .into());
+        }
         let requests = columns
             .iter()
             .map(|c| ColumnRequest::parse(c, Quantity::AngularRate))

@@ -613,3 +613,45 @@ fn limits_are_checked_before_allocating() {
         assert!(names(tmp.path()).is_empty(), "{args:?}");
     }
 }
+
+/// A UTF-8 byte-order mark before the header is not part of the first column's name.
+#[test]
+fn a_byte_order_mark_is_skipped() {
+    let tmp = with_log();
+    let mut bytes = b"\xEF\xBB\xBF".to_vec();
+    bytes.extend(fs::read(tmp.path().join("s.csv")).unwrap());
+    fs::write(tmp.path().join("bom.csv"), bytes).unwrap();
+    let o = run_in(
+        tmp.path(),
+        &[
+            "-q",
+            "--json",
+            "noise",
+            "bom.csv",
+            "--columns",
+            "gyro_x",
+            "--out",
+            "n",
+        ],
+    );
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+}
+
+/// The same column twice in `--columns` is refused (it gave duplicate headers).
+#[test]
+fn duplicate_columns_are_refused() {
+    let tmp = with_log();
+    let o = run_in(
+        tmp.path(),
+        &[
+            "noise",
+            "s.csv",
+            "--columns",
+            "gyro_x,gyro_y,gyro_x",
+            "--out",
+            "n",
+        ],
+    );
+    assert_refused(&o, "--columns names \"gyro_x\" twice (entries 1 and 3)");
+    assert_eq!(names(tmp.path()), vec!["s.csv"]);
+}

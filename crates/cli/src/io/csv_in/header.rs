@@ -19,8 +19,13 @@ pub(super) fn read_header<R: Read>(
     options: &ReadOptions,
 ) -> Result<(Vec<HeaderField>, u64), InputError> {
     let mut consumed_lines = 0u64;
+    let mut first_block = true;
     let fields = loop {
         source.fill(BLOCK_BYTES)?;
+        // A UTF-8 byte-order mark (spreadsheets write one) is not part of the first name.
+        if std::mem::take(&mut first_block) && source.buf.starts_with(b"\xEF\xBB\xBF") {
+            source.buf.drain(..3);
+        }
         match first_content_line(&source.buf, options.comment) {
             Some((skipped, start, end, next)) if end < source.buf.len() || source.eof => {
                 let header_line = consumed_lines + skipped + 1;
