@@ -16,7 +16,7 @@ use gyroaid_testkit::cmd::gyroaid;
 const PLATFORM: &str = "tests/data/filter/one_axis.toml";
 
 /// Names in a folder (hidden temporary files included).
-fn names(dir: &Path) -> Vec<String> {
+pub(super) fn names(dir: &Path) -> Vec<String> {
     let mut v: Vec<String> = std::fs::read_dir(dir)
         .unwrap()
         .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())

@@ -10,15 +10,7 @@ use std::process::{Command, Output, Stdio};
 
 use gyroaid_testkit::cmd::gyroaid;
 
-/// Names in a folder, hidden temporary files included.
-fn names(dir: &Path) -> Vec<String> {
-    let mut v: Vec<String> = fs::read_dir(dir)
-        .unwrap()
-        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
-        .collect();
-    v.sort();
-    v
-}
+use super::bad_input::names;
 
 /// Runs `gyroaid args…` in `dir`.
 fn run_in(dir: &Path, args: &[&str]) -> Output {
@@ -490,6 +482,23 @@ fn wait_for_temp(dir: &Path) -> bool {
     false
 }
 
+/// Starts a run that writes `keep.csv.gz` in `dir` for a few seconds.
+#[cfg(unix)]
+fn long_write(dir: &Path) -> std::process::Child {
+    bin()
+        .current_dir(dir)
+        .args([
+            "-q",
+            "simulate",
+            "--duration",
+            "1000",
+            "--out",
+            "keep.csv.gz",
+        ])
+        .spawn()
+        .unwrap()
+}
+
 /// SIGINT, SIGTERM and SIGHUP during a write remove the staged file (exit 128 + signal); the
 /// file a SIGKILL leaves is swept by the next run into the folder, and a file moved aside by a
 /// killed run is put back when its name is free.
@@ -499,18 +508,7 @@ fn signals_leave_no_temporary_files() {
     let tmp = with_log();
     fs::write(tmp.path().join("keep.csv.gz"), "old").unwrap();
     for (signal, code) in [("INT", Some(130)), ("TERM", Some(143)), ("HUP", Some(129))] {
-        let child = bin()
-            .current_dir(tmp.path())
-            .args([
-                "-q",
-                "simulate",
-                "--duration",
-                "1000",
-                "--out",
-                "keep.csv.gz",
-            ])
-            .spawn()
-            .unwrap();
+        let child = long_write(tmp.path());
         assert!(
             wait_for_temp(tmp.path()),
             "SIG{signal}: the run never started writing"
@@ -536,18 +534,7 @@ fn signals_leave_no_temporary_files() {
         );
     }
 
-    let mut child = bin()
-        .current_dir(tmp.path())
-        .args([
-            "-q",
-            "simulate",
-            "--duration",
-            "1000",
-            "--out",
-            "keep.csv.gz",
-        ])
-        .spawn()
-        .unwrap();
+    let mut child = long_write(tmp.path());
     assert!(wait_for_temp(tmp.path()));
     child.kill().unwrap();
     child.wait().unwrap();
