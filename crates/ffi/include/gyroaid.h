@@ -79,6 +79,16 @@
 #define GYROAID_ERR_NOT_INITIALIZED -13
 
 /**
+ * The notch's `centre_hz` is not finite, not > 0, or not below the Nyquist frequency.
+ */
+#define GYROAID_ERR_CENTRE_HZ -14
+
+/**
+ * The notch's `bandwidth_hz` is not finite, not > 0, or not below the Nyquist frequency.
+ */
+#define GYROAID_ERR_BANDWIDTH_HZ -15
+
+/**
  * Words (`uint64_t`) of storage in a [`gyroaid_kalman`]; its size is `8 * (GYROAID_KALMAN_WORDS + 1)` bytes.
  */
 #define GYROAID_KALMAN_WORDS 15
@@ -117,6 +127,16 @@
  * Words (`uint64_t`) of storage in a [`gyroaid_butterworth_f32`]; its size is `8 * (GYROAID_BUTTERWORTH_F32_WORDS + 1)` bytes.
  */
 #define GYROAID_BUTTERWORTH_F32_WORDS 20
+
+/**
+ * Words (`uint64_t`) of storage in a [`gyroaid_notch`]; its size is `8 * (GYROAID_NOTCH_WORDS + 1)` bytes.
+ */
+#define GYROAID_NOTCH_WORDS 38
+
+/**
+ * Words (`uint64_t`) of storage in a [`gyroaid_notch_f32`]; its size is `8 * (GYROAID_NOTCH_F32_WORDS + 1)` bytes.
+ */
+#define GYROAID_NOTCH_F32_WORDS 20
 
 /**
  * Words (`uint64_t`) of storage in a [`gyroaid_pt1`]; its size is `8 * (GYROAID_PT1_WORDS + 1)` bytes.
@@ -245,6 +265,36 @@ typedef struct gyroaid_butterworth_f32 {
   uint32_t reserved;
   uint64_t words[GYROAID_BUTTERWORTH_F32_WORDS];
 } gyroaid_butterworth_f32;
+
+/**
+ * A biquad notch at `centre_hz` with −3 dB bandwidth `bandwidth_hz`, designed as
+ * `scipy.signal.iirnotch(centre_hz, Q=centre_hz/bandwidth_hz, fs=rate_hz)`: gain 0 at the
+ * centre, 1 at DC and Nyquist. Starts at `x0` as if the input had been `x0` forever. A gyro sample that is not finite gives NaN and leaves the delay
+ * line as it was.
+ *
+ * Double precision arithmetic. Caller-owned (static or stack), no heap; initialize with
+ * [`gyroaid_notch_init`]. The fields are private to the library.
+ */
+typedef struct gyroaid_notch {
+  uint32_t tag;
+  uint32_t reserved;
+  uint64_t words[GYROAID_NOTCH_WORDS];
+} gyroaid_notch;
+
+/**
+ * A biquad notch at `centre_hz` with −3 dB bandwidth `bandwidth_hz`, designed as
+ * `scipy.signal.iirnotch(centre_hz, Q=centre_hz/bandwidth_hz, fs=rate_hz)`: gain 0 at the
+ * centre, 1 at DC and Nyquist. Starts at `x0` as if the input had been `x0` forever. A gyro sample that is not finite gives NaN and leaves the delay
+ * line as it was.
+ *
+ * Single precision (`float`) arithmetic. Caller-owned (static or stack), no heap; initialize with
+ * [`gyroaid_notch_f32_init`]. The fields are private to the library.
+ */
+typedef struct gyroaid_notch_f32 {
+  uint32_t tag;
+  uint32_t reserved;
+  uint64_t words[GYROAID_NOTCH_F32_WORDS];
+} gyroaid_notch_f32;
 
 /**
  * The first-order low-pass of flight-controller practice (PT1): `y_k = y_{k−1} + k (z_k −
@@ -640,6 +690,80 @@ float gyroaid_butterworth_f32_step(struct gyroaid_butterworth_f32 *f, float gyro
  * As [`gyroaid_butterworth_f32_step`].
  */
 int gyroaid_butterworth_f32_reset(struct gyroaid_butterworth_f32 *f, float x0);
+
+/**
+ * Initializes a [`gyroaid_notch`] (see its docs). Parameters:
+ *
+ * * `centre_hz`: the rejected frequency, Hz, in (0, `rate_hz / 2`);
+ * * `bandwidth_hz`: distance between the −3 dB edges, Hz, in (0, `rate_hz / 2`);
+ * * `rate_hz`: sample rate, Hz;
+ * * `x0`: the initial rate estimate, rad/s.
+ *
+ * Returns `GYROAID_OK` (0) or a negative error code naming the parameter.
+ *
+ * # Safety
+ *
+ * `f` is NULL or points to writable, aligned memory for a `gyroaid_notch`.
+ */
+int gyroaid_notch_init(struct gyroaid_notch *f, double centre_hz, double bandwidth_hz, double rate_hz, double x0);
+
+/**
+ * One step: the gyro rate `gyro_rad_s` (rad/s); returns the filtered rate, rad/s. NaN when
+ * `gyro_rad_s` is not finite or `f` is NULL or not initialized.
+ *
+ * # Safety
+ *
+ * `f` is NULL or points to a `gyroaid_notch` that is zeroed or was passed to an init function (or is
+ * a bitwise copy of one), not accessed concurrently.
+ */
+double gyroaid_notch_step(struct gyroaid_notch *f, double gyro_rad_s);
+
+/**
+ * Restarts the estimate at `x0` (rad/s) as the init function did, keeping the configuration.
+ * Returns `GYROAID_OK`, `GYROAID_ERR_NULL`, `GYROAID_ERR_NOT_INITIALIZED` or `GYROAID_ERR_X0`.
+ *
+ * # Safety
+ *
+ * As [`gyroaid_notch_step`].
+ */
+int gyroaid_notch_reset(struct gyroaid_notch *f, double x0);
+
+/**
+ * Initializes a [`gyroaid_notch_f32`] (see its docs). Parameters:
+ *
+ * * `centre_hz`: the rejected frequency, Hz, in (0, `rate_hz / 2`);
+ * * `bandwidth_hz`: distance between the −3 dB edges, Hz, in (0, `rate_hz / 2`);
+ * * `rate_hz`: sample rate, Hz;
+ * * `x0`: the initial rate estimate, rad/s.
+ *
+ * Returns `GYROAID_OK` (0) or a negative error code naming the parameter.
+ *
+ * # Safety
+ *
+ * `f` is NULL or points to writable, aligned memory for a `gyroaid_notch_f32`.
+ */
+int gyroaid_notch_f32_init(struct gyroaid_notch_f32 *f, double centre_hz, double bandwidth_hz, double rate_hz, float x0);
+
+/**
+ * One step: the gyro rate `gyro_rad_s` (rad/s); returns the filtered rate, rad/s. NaN when
+ * `gyro_rad_s` is not finite or `f` is NULL or not initialized.
+ *
+ * # Safety
+ *
+ * `f` is NULL or points to a `gyroaid_notch_f32` that is zeroed or was passed to an init function (or is
+ * a bitwise copy of one), not accessed concurrently.
+ */
+float gyroaid_notch_f32_step(struct gyroaid_notch_f32 *f, float gyro_rad_s);
+
+/**
+ * Restarts the estimate at `x0` (rad/s) as the init function did, keeping the configuration.
+ * Returns `GYROAID_OK`, `GYROAID_ERR_NULL`, `GYROAID_ERR_NOT_INITIALIZED` or `GYROAID_ERR_X0`.
+ *
+ * # Safety
+ *
+ * As [`gyroaid_notch_f32_step`].
+ */
+int gyroaid_notch_f32_reset(struct gyroaid_notch_f32 *f, float x0);
 
 /**
  * Initializes a [`gyroaid_pt1`] (see its docs). Parameters:

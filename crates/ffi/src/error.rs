@@ -37,9 +37,13 @@ pub const GYROAID_ERR_NO_CONVERGENCE: c_int = -11;
 pub const GYROAID_ERR_PARAMETER: c_int = -12;
 /// The filter was not initialized (or its init failed): returned by the reset functions.
 pub const GYROAID_ERR_NOT_INITIALIZED: c_int = -13;
+/// The notch's `centre_hz` is not finite, not > 0, or not below the Nyquist frequency.
+pub const GYROAID_ERR_CENTRE_HZ: c_int = -14;
+/// The notch's `bandwidth_hz` is not finite, not > 0, or not below the Nyquist frequency.
+pub const GYROAID_ERR_BANDWIDTH_HZ: c_int = -15;
 
 /// Every code with its message, in code order; the messages are NUL-terminated.
-const MESSAGES: [(c_int, &core::ffi::CStr); 14] = [
+const MESSAGES: [(c_int, &core::ffi::CStr); 16] = [
     (GYROAID_OK, c"success"),
     (GYROAID_ERR_NULL, c"the filter pointer is NULL"),
     (
@@ -75,6 +79,14 @@ const MESSAGES: [(c_int, &core::ffi::CStr); 14] = [
         GYROAID_ERR_NOT_INITIALIZED,
         c"the filter is not initialized (its init function was not called or failed)",
     ),
+    (
+        GYROAID_ERR_CENTRE_HZ,
+        c"centre_hz (the notch's centre frequency) must be finite, > 0 and below the Nyquist frequency rate_hz / 2",
+    ),
+    (
+        GYROAID_ERR_BANDWIDTH_HZ,
+        c"bandwidth_hz (the notch's -3 dB bandwidth) must be finite, > 0 and below the Nyquist frequency rate_hz / 2",
+    ),
 ];
 
 /// The code of a core error: the parameter it names.
@@ -104,6 +116,8 @@ pub(crate) fn code(error: Error) -> c_int {
         "order" => GYROAID_ERR_ORDER,
         "cutoff_hz" => GYROAID_ERR_CUTOFF_HZ,
         "sample_rate_hz" => GYROAID_ERR_RATE_HZ,
+        "centre_hz" => GYROAID_ERR_CENTRE_HZ,
+        "bandwidth_hz" => GYROAID_ERR_BANDWIDTH_HZ,
         _ => GYROAID_ERR_PARAMETER,
     }
 }
@@ -140,6 +154,8 @@ mod tests {
             (GYROAID_ERR_CUTOFF_HZ, "cutoff_hz"),
             (GYROAID_ERR_RATE_HZ, "rate_hz"),
             (GYROAID_ERR_X0, "x0"),
+            (GYROAID_ERR_CENTRE_HZ, "centre_hz"),
+            (GYROAID_ERR_BANDWIDTH_HZ, "bandwidth_hz"),
         ];
         for (c, name) in named {
             let m = MESSAGES[(-c) as usize].1.to_str().unwrap();

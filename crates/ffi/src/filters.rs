@@ -18,6 +18,7 @@ use gyroaid_core::bias::{BiasAwareConfig, BiasAwareKalman};
 use gyroaid_core::biquad::Sos;
 use gyroaid_core::butterworth;
 use gyroaid_core::kalman::{RateKalman, RateKalmanConfig, SteadyStateRate};
+use gyroaid_core::notch;
 use gyroaid_core::pt1::Pt1;
 
 use crate::handle;
@@ -869,6 +870,166 @@ impl gyroaid_butterworth_f32 {
         (
             core::mem::size_of::<crate::handle::SlotOf<Self>>(),
             GYROAID_BUTTERWORTH_F32_WORDS,
+        )
+    }
+}
+
+/// Words (`uint64_t`) of storage in a [`gyroaid_notch`]; its size is `8 * (GYROAID_NOTCH_WORDS + 1)` bytes.
+pub const GYROAID_NOTCH_WORDS: usize = 38;
+
+/// A biquad notch at `centre_hz` with −3 dB bandwidth `bandwidth_hz`, designed as
+/// `scipy.signal.iirnotch(centre_hz, Q=centre_hz/bandwidth_hz, fs=rate_hz)`: gain 0 at the
+/// centre, 1 at DC and Nyquist. Starts at `x0` as if the input had been `x0` forever. A gyro sample that is not finite gives NaN and leaves the delay
+/// line as it was.
+///
+/// Double precision arithmetic. Caller-owned (static or stack), no heap; initialize with
+/// [`gyroaid_notch_init`]. The fields are private to the library.
+#[repr(C)]
+#[allow(non_camel_case_types)]
+pub struct gyroaid_notch {
+    tag: u32,
+    reserved: u32,
+    words: [u64; GYROAID_NOTCH_WORDS],
+}
+
+crate::handle!(gyroaid_notch, GYROAID_NOTCH_WORDS, f64, Sos<f64>);
+
+/// Initializes a [`gyroaid_notch`] (see its docs). Parameters:
+///
+/// * `centre_hz`: the rejected frequency, Hz, in (0, `rate_hz / 2`);
+/// * `bandwidth_hz`: distance between the −3 dB edges, Hz, in (0, `rate_hz / 2`);
+/// * `rate_hz`: sample rate, Hz;
+/// * `x0`: the initial rate estimate, rad/s.
+///
+/// Returns `GYROAID_OK` (0) or a negative error code naming the parameter.
+///
+/// # Safety
+///
+/// `f` is NULL or points to writable, aligned memory for a `gyroaid_notch`.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn gyroaid_notch_init(
+    f: *mut gyroaid_notch,
+    centre_hz: f64,
+    bandwidth_hz: f64,
+    rate_hz: f64,
+    x0: f64,
+) -> c_int {
+    // SAFETY: the caller's contract is handle::init's.
+    unsafe { handle::init(f, notch::design(centre_hz, bandwidth_hz, rate_hz), x0) }
+}
+
+/// One step: the gyro rate `gyro_rad_s` (rad/s); returns the filtered rate, rad/s. NaN when
+/// `gyro_rad_s` is not finite or `f` is NULL or not initialized.
+///
+/// # Safety
+///
+/// `f` is NULL or points to a `gyroaid_notch` that is zeroed or was passed to an init function (or is
+/// a bitwise copy of one), not accessed concurrently.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn gyroaid_notch_step(f: *mut gyroaid_notch, gyro_rad_s: f64) -> f64 {
+    // SAFETY: the caller's contract is handle::step's.
+    unsafe { handle::step(f, gyro_rad_s, f64::NAN) }
+}
+
+/// Restarts the estimate at `x0` (rad/s) as the init function did, keeping the configuration.
+/// Returns `GYROAID_OK`, `GYROAID_ERR_NULL`, `GYROAID_ERR_NOT_INITIALIZED` or `GYROAID_ERR_X0`.
+///
+/// # Safety
+///
+/// As [`gyroaid_notch_step`].
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn gyroaid_notch_reset(f: *mut gyroaid_notch, x0: f64) -> c_int {
+    // SAFETY: the caller's contract is handle::reset's.
+    unsafe { handle::reset(f, x0) }
+}
+
+impl gyroaid_notch {
+    /// The slot, for the Rust tests.
+    #[cfg(test)]
+    pub(crate) fn check_size() -> (usize, usize) {
+        (
+            core::mem::size_of::<crate::handle::SlotOf<Self>>(),
+            GYROAID_NOTCH_WORDS,
+        )
+    }
+}
+
+/// Words (`uint64_t`) of storage in a [`gyroaid_notch_f32`]; its size is `8 * (GYROAID_NOTCH_F32_WORDS + 1)` bytes.
+pub const GYROAID_NOTCH_F32_WORDS: usize = 20;
+
+/// A biquad notch at `centre_hz` with −3 dB bandwidth `bandwidth_hz`, designed as
+/// `scipy.signal.iirnotch(centre_hz, Q=centre_hz/bandwidth_hz, fs=rate_hz)`: gain 0 at the
+/// centre, 1 at DC and Nyquist. Starts at `x0` as if the input had been `x0` forever. A gyro sample that is not finite gives NaN and leaves the delay
+/// line as it was.
+///
+/// Single precision (`float`) arithmetic. Caller-owned (static or stack), no heap; initialize with
+/// [`gyroaid_notch_f32_init`]. The fields are private to the library.
+#[repr(C)]
+#[allow(non_camel_case_types)]
+pub struct gyroaid_notch_f32 {
+    tag: u32,
+    reserved: u32,
+    words: [u64; GYROAID_NOTCH_F32_WORDS],
+}
+
+crate::handle!(gyroaid_notch_f32, GYROAID_NOTCH_F32_WORDS, f32, Sos<f32>);
+
+/// Initializes a [`gyroaid_notch_f32`] (see its docs). Parameters:
+///
+/// * `centre_hz`: the rejected frequency, Hz, in (0, `rate_hz / 2`);
+/// * `bandwidth_hz`: distance between the −3 dB edges, Hz, in (0, `rate_hz / 2`);
+/// * `rate_hz`: sample rate, Hz;
+/// * `x0`: the initial rate estimate, rad/s.
+///
+/// Returns `GYROAID_OK` (0) or a negative error code naming the parameter.
+///
+/// # Safety
+///
+/// `f` is NULL or points to writable, aligned memory for a `gyroaid_notch_f32`.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn gyroaid_notch_f32_init(
+    f: *mut gyroaid_notch_f32,
+    centre_hz: f64,
+    bandwidth_hz: f64,
+    rate_hz: f64,
+    x0: f32,
+) -> c_int {
+    // SAFETY: the caller's contract is handle::init's.
+    unsafe { handle::init(f, notch::design(centre_hz, bandwidth_hz, rate_hz), x0) }
+}
+
+/// One step: the gyro rate `gyro_rad_s` (rad/s); returns the filtered rate, rad/s. NaN when
+/// `gyro_rad_s` is not finite or `f` is NULL or not initialized.
+///
+/// # Safety
+///
+/// `f` is NULL or points to a `gyroaid_notch_f32` that is zeroed or was passed to an init function (or is
+/// a bitwise copy of one), not accessed concurrently.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn gyroaid_notch_f32_step(f: *mut gyroaid_notch_f32, gyro_rad_s: f32) -> f32 {
+    // SAFETY: the caller's contract is handle::step's.
+    unsafe { handle::step(f, gyro_rad_s, f32::NAN) }
+}
+
+/// Restarts the estimate at `x0` (rad/s) as the init function did, keeping the configuration.
+/// Returns `GYROAID_OK`, `GYROAID_ERR_NULL`, `GYROAID_ERR_NOT_INITIALIZED` or `GYROAID_ERR_X0`.
+///
+/// # Safety
+///
+/// As [`gyroaid_notch_f32_step`].
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn gyroaid_notch_f32_reset(f: *mut gyroaid_notch_f32, x0: f32) -> c_int {
+    // SAFETY: the caller's contract is handle::reset's.
+    unsafe { handle::reset(f, x0) }
+}
+
+impl gyroaid_notch_f32 {
+    /// The slot, for the Rust tests.
+    #[cfg(test)]
+    pub(crate) fn check_size() -> (usize, usize) {
+        (
+            core::mem::size_of::<crate::handle::SlotOf<Self>>(),
+            GYROAID_NOTCH_F32_WORDS,
         )
     }
 }

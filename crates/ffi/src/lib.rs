@@ -59,6 +59,8 @@ mod tests {
                 "gyroaid_butterworth_f32",
                 gyroaid_butterworth_f32::check_size(),
             ),
+            ("gyroaid_notch", gyroaid_notch::check_size()),
+            ("gyroaid_notch_f32", gyroaid_notch_f32::check_size()),
             ("gyroaid_pt1", gyroaid_pt1::check_size()),
             ("gyroaid_pt1_f32", gyroaid_pt1_f32::check_size()),
         ];

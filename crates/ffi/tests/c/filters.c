@@ -78,6 +78,8 @@ int main(int argc, char **argv) {
     gyroaid_butterworth bw;
     gyroaid_butterworth_f32 bwf;
     gyroaid_pt1 p;
+    gyroaid_notch nt;
+    gyroaid_notch_f32 ntf;
     gyroaid_pt1_f32 pf;
 
     check(gyroaid_kalman_init(&k, T_S, R, Q, x0) == GYROAID_OK, "kalman init");
@@ -91,6 +93,8 @@ int main(int argc, char **argv) {
     check(gyroaid_butterworth_f32_init(&bwf, 4, 90.0, 800.0, x0f) == GYROAID_OK, "butterworth_f32 init");
     check(gyroaid_pt1_init(&p, 40.0, 800.0, x0) == GYROAID_OK, "pt1 init");
     check(gyroaid_pt1_f32_init(&pf, 40.0, 800.0, x0f) == GYROAID_OK, "pt1_f32 init");
+    check(gyroaid_notch_init(&nt, 2.0, 1.5, 800.0, x0) == GYROAID_OK, "notch init");
+    check(gyroaid_notch_f32_init(&ntf, 120.0, 30.0, 800.0, x0f) == GYROAID_OK, "notch_f32 init");
 
     for (i = 0; i < n; i++) put(out, gyroaid_kalman_step(&k, gyro[i], alpha[i]));
     for (i = 0; i < n; i++) put(out, gyroaid_kalman_f32_step(&kf, (float)gyro[i], (float)alpha[i]));
@@ -103,6 +107,8 @@ int main(int argc, char **argv) {
     for (i = 0; i < n; i++) put(out, gyroaid_butterworth_f32_step(&bwf, (float)gyro[i]));
     for (i = 0; i < n; i++) put(out, gyroaid_pt1_step(&p, gyro[i]));
     for (i = 0; i < n; i++) put(out, gyroaid_pt1_f32_step(&pf, (float)gyro[i]));
+    for (i = 0; i < n; i++) put(out, gyroaid_notch_step(&nt, gyro[i]));
+    for (i = 0; i < n; i++) put(out, gyroaid_notch_f32_step(&ntf, (float)gyro[i]));
     /* The bias estimate after the run, and a reset run of the f64 Kalman filter. */
     put(out, gyroaid_bias_kalman_bias_rad_s2(&b));
     put(out, gyroaid_bias_kalman_f32_bias_rad_s2(&bf));
@@ -141,6 +147,13 @@ int main(int argc, char **argv) {
                  "negative cutoff");
     expect_error(gyroaid_pt1_f32_init(&pf, 5.0, 0.0, 0.0f), GYROAID_ERR_RATE_HZ, "rate_hz",
                  "zero rate");
+    expect_error(gyroaid_notch_init(&nt, 400.0, 10.0, 800.0, 0.0), GYROAID_ERR_CENTRE_HZ,
+                 "centre_hz", "notch centre at Nyquist");
+    check(isnan(gyroaid_notch_step(&nt, 1.0)), "notch step after a failed init is NaN");
+    expect_error(gyroaid_notch_init(&nt, 100.0, 0.0, 800.0, 0.0), GYROAID_ERR_BANDWIDTH_HZ,
+                 "bandwidth_hz", "zero notch bandwidth");
+    expect_error(gyroaid_notch_f32_init(&ntf, 100.0, 10.0, -800.0, 0.0f), GYROAID_ERR_RATE_HZ,
+                 "rate_hz", "negative notch rate");
     check(strcmp(gyroaid_error_message(12345), "unknown gyroaid error code") == 0, "unknown code");
     check(sizeof(gyroaid_kalman) == 8 * (GYROAID_KALMAN_WORDS + 1), "struct size");
 

@@ -10,6 +10,7 @@ use gyroaid_core::RateFilter;
 use gyroaid_core::bias::{BiasAwareConfig, BiasAwareKalman};
 use gyroaid_core::butterworth;
 use gyroaid_core::kalman::{RateKalman, RateKalmanConfig, SteadyStateRate};
+use gyroaid_core::notch;
 use gyroaid_core::pt1::Pt1;
 
 use crate::{NATIVE_LIBS, crate_dir, static_lib};
@@ -172,6 +173,23 @@ fn c_program_gives_the_rust_results_bit_for_bit() {
         (
             "pt1_f32",
             run(&Pt1::<f32>::new(40.0, 800.0).unwrap(), &gyro, &alpha),
+        ),
+        // At the manoeuvre's 2 Hz, so the notch visibly removes it; and high in the band.
+        (
+            "notch",
+            run(
+                &notch::design::<f64>(2.0, 1.5, 800.0).unwrap(),
+                &gyro,
+                &alpha,
+            ),
+        ),
+        (
+            "notch_f32",
+            run(
+                &notch::design::<f32>(120.0, 30.0, 800.0).unwrap(),
+                &gyro,
+                &alpha,
+            ),
         ),
     ];
     // The bias estimates after the run.

@@ -9,11 +9,12 @@ mod readme;
 use std::path::PathBuf;
 
 /// The folder holding `libgyroaid_ffi.a`: cargo builds the library's crate types next to the
-/// test binaries (`target/<profile>/deps`) and copies them one level up.
+/// test binaries (`target/<profile>/deps`); `cargo build` also copies them one level up, but
+/// `cargo test` does not, so the copy there can be stale and `deps` is looked at first.
 pub fn static_lib() -> PathBuf {
     let exe = std::env::current_exe().unwrap();
     let deps = exe.parent().unwrap();
-    for dir in [deps.parent().unwrap(), deps] {
+    for dir in [deps, deps.parent().unwrap()] {
         let lib = dir.join("libgyroaid_ffi.a");
         if lib.is_file() {
             return lib;
