@@ -184,6 +184,16 @@ class Pt1(Filter):
     w = 2 pi cutoff_hz / rate_hz (Betaflight's gain)."""
     def __init__(self, cutoff_hz: float, rate_hz: float, x0: float = 0.0) -> None: ...
 
+class Notch(Filter):
+    """A biquad notch at centre_hz with -3 dB bandwidth bandwidth_hz (the distance between the
+    two frequencies of gain 1/sqrt(2)), Hz: scipy.signal.iirnotch(centre_hz,
+    Q=centre_hz/bandwidth_hz, fs=rate_hz). Gain exactly 0 at centre_hz and 1 at DC. Both
+    frequencies must lie in (0, rate_hz / 2). Starts at x0 as if the input had been x0 forever
+    (lfilter_zi * x0)."""
+    def __init__(
+        self, centre_hz: float, bandwidth_hz: float, rate_hz: float, x0: float = 0.0
+    ) -> None: ...
+
 def kalman(
     gyro_rad_s: ArrayLike,
     alpha_rad_s2: ArrayLike,
@@ -227,6 +237,18 @@ def butterworth(
 
 def pt1(x: ArrayLike, cutoff_hz: float, rate_hz: float, x0: Optional[float] = None) -> Array:
     """The PT1 low-pass over an array (see Pt1)."""
+
+def notch(
+    x: ArrayLike,
+    centre_hz: float,
+    bandwidth_hz: float,
+    rate_hz: float,
+    x0: Optional[float] = None,
+) -> Array:
+    """The notch (see Notch) over an array, in the units of x: scipy's lfilter of
+    iirnotch(centre_hz, centre_hz / bandwidth_hz, fs=rate_hz) with zi = lfilter_zi * x0; a
+    sample that is not finite gives NaN and leaves the filter as it was. x0 defaults to the
+    first finite sample."""
 
 class LogTable(TypedDict):
     source: str

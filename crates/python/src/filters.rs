@@ -4,6 +4,7 @@
 use gyroaid_core::bias::{BiasAwareConfig, BiasAwareKalman};
 use gyroaid_core::butterworth;
 use gyroaid_core::kalman::{RateKalman, RateKalmanConfig, SteadyStateRate};
+use gyroaid_core::notch;
 use gyroaid_core::pt1::Pt1;
 use gyroaid_core::{Error, RateFilter};
 use numpy::{PyArray1, PyUntypedArrayMethods};
@@ -282,6 +283,25 @@ impl Pt1Filter {
     }
 }
 
+/// A biquad notch (scipy.signal.iirnotch with Q = centre / bandwidth).
+#[pyclass(extends = Filter, module = "gyroaid")]
+pub struct Notch;
+
+#[pymethods]
+impl Notch {
+    #[new]
+    #[pyo3(signature = (centre_hz, bandwidth_hz, rate_hz, x0 = 0.0))]
+    fn new(
+        centre_hz: f64,
+        bandwidth_hz: f64,
+        rate_hz: f64,
+        x0: f64,
+    ) -> PyResult<PyClassInitializer<Self>> {
+        let inner = start(notch::design(centre_hz, bandwidth_hz, rate_hz), x0)?;
+        Ok(PyClassInitializer::from(Filter { inner }).add_subclass(Notch))
+    }
+}
+
 /// `gyroaid.kalman`: see gyroaid.pyi.
 #[pyfunction]
 #[pyo3(signature = (gyro_rad_s, alpha_rad_s2, rate_hz, r, q, x0 = None))]
@@ -377,6 +397,22 @@ fn pt1(
     Ok(array(py, run(py, f.as_mut(), &x, None)?))
 }
 
+/// `gyroaid.notch`: see gyroaid.pyi.
+#[pyfunction(name = "notch")]
+#[pyo3(signature = (x, centre_hz, bandwidth_hz, rate_hz, x0 = None))]
+fn notch_fn(
+    py: Python<'_>,
+    x: Floats<'_>,
+    centre_hz: f64,
+    bandwidth_hz: f64,
+    rate_hz: f64,
+    x0: Option<f64>,
+) -> PyResult<Py<PyArray1<f64>>> {
+    let x0 = x0.unwrap_or_else(|| first(&x));
+    let mut f = start(notch::design(centre_hz, bandwidth_hz, rate_hz), x0)?;
+    Ok(array(py, run(py, f.as_mut(), &x, None)?))
+}
+
 /// Adds this module's functions and classes to the package.
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<Filter>()?;
@@ -385,10 +421,12 @@ pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<BiasKalman>()?;
     m.add_class::<Butterworth>()?;
     m.add_class::<Pt1Filter>()?;
+    m.add_class::<Notch>()?;
     m.add_function(wrap_pyfunction!(kalman, m)?)?;
     m.add_function(wrap_pyfunction!(steady_kalman, m)?)?;
     m.add_function(wrap_pyfunction!(bias_kalman, m)?)?;
     m.add_function(wrap_pyfunction!(butterworth_fn, m)?)?;
     m.add_function(wrap_pyfunction!(pt1, m)?)?;
+    m.add_function(wrap_pyfunction!(notch_fn, m)?)?;
     Ok(())
 }

@@ -9,7 +9,7 @@
 //! | module | what |
 //! | --- | --- |
 //! | [`noise`] | `allan`, `welch`, `ieee952`, `noise_levels`, and the `Allan` result |
-//! | [`filters`] | the filters over arrays (`kalman`, `butterworth`, …) and per-sample `Filter` objects |
+//! | [`filters`] | the filters over arrays (`kalman`, `butterworth`, `notch`, …) and per-sample `Filter` objects |
 //! | [`logs`] | `read_log`: PX4 ULog and blackbox logs as numpy columns with units |
 //! | [`sim`] | `Platform` (the platform file) and `simulate` |
 //! | [`args`] | the shared argument handling: arrays in and out, names of kinds and windows |

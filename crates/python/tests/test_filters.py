@@ -3,7 +3,9 @@
 Tolerances: the Kalman filter within 1e-12 rad/s of filterpy's KalmanFilter run with the same
 matrices (gyroaid switches to the converged gain once P stops changing, which changes the last
 bits); the Butterworth within 1e-12 of scipy's sosfilt (same sections, same recursion order);
-PT1 within 1e-12 of scipy's lfilter of the same first-order recursion.
+PT1 within 1e-12 of scipy's lfilter of the same first-order recursion; the notch within 1e-12
+of scipy's lfilter and sosfilt of iirnotch's coefficients (gyroaid designs the section in
+double precision from the same formula, so the coefficients agree to rounding).
 """
 
 import math
@@ -116,6 +118,43 @@ def test_pt1_matches_lfilter(signals):
     np.testing.assert_allclose(gyroaid.pt1(gyro, cutoff_hz, RATE_HZ), ref, rtol=0, atol=1e-12)
     p = gyroaid.Pt1(cutoff_hz, RATE_HZ, x0=gyro[0])
     np.testing.assert_allclose([p.step(z) for z in gyro], ref, rtol=0, atol=1e-12)
+
+
+@pytest.mark.parametrize("centre_hz,bandwidth_hz", [(2.0, 1.5), (50.0, 10.0), (220.0, 40.0)])
+def test_notch_matches_iirnotch(signals, centre_hz, bandwidth_hz):
+    gyro, _ = signals
+    b, a = scipy.signal.iirnotch(centre_hz, centre_hz / bandwidth_hz, fs=RATE_HZ)
+    ref, _ = scipy.signal.lfilter(b, a, gyro, zi=scipy.signal.lfilter_zi(b, a) * gyro[0])
+    sos = scipy.signal.tf2sos(b, a)
+    ref_sos, _ = scipy.signal.sosfilt(sos, gyro, zi=scipy.signal.sosfilt_zi(sos) * gyro[0])
+    ours = gyroaid.notch(gyro, centre_hz, bandwidth_hz, RATE_HZ)
+    np.testing.assert_allclose(ours, ref, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(ours, ref_sos, rtol=0, atol=1e-12)
+    n = gyroaid.Notch(centre_hz, bandwidth_hz, RATE_HZ, x0=gyro[0])
+    np.testing.assert_allclose([n.step(z) for z in gyro[:500]], ref[:500], rtol=0, atol=1e-12)
+    np.testing.assert_allclose(n.run(gyro[500:]), ref[500:], rtol=0, atol=1e-12)
+    assert n.steady_gain is None and not n.uses_acceleration
+    n.reset(gyro[0])
+    np.testing.assert_allclose(n.run(gyro), ref, rtol=0, atol=1e-12)
+
+
+def test_notch_removes_its_tone_and_passes_dc():
+    t = np.arange(8000) / RATE_HZ
+    tone = np.sin(2 * math.pi * 120.0 * t)
+    out = gyroaid.notch(0.5 + tone, 120.0, 20.0, RATE_HZ, x0=0.5)
+    # After the transient (time constant ~ 1 / (pi * bandwidth)) only the DC is left.
+    np.testing.assert_allclose(out[4000:], 0.5, rtol=0, atol=1e-9)
+
+
+def test_notch_errors_name_the_parameter():
+    with pytest.raises(ValueError, match="centre_hz"):
+        gyroaid.notch(np.zeros(10), 400.0, 10.0, RATE_HZ)
+    with pytest.raises(ValueError, match="bandwidth_hz"):
+        gyroaid.Notch(100.0, 0.0, RATE_HZ)
+    with pytest.raises(ValueError, match="bandwidth_hz"):
+        gyroaid.Notch(100.0, 500.0, RATE_HZ)
+    with pytest.raises(ValueError, match="`x0` must be finite"):
+        gyroaid.Notch(100.0, 10.0, RATE_HZ, x0=math.inf)
 
 
 def test_filter_errors_name_the_parameter(signals):
