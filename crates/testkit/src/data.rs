@@ -7,12 +7,21 @@ use std::path::{Path, PathBuf};
 /// The environment variable that names the datasets folder.
 pub const DATA_ENV: &str = "GYROAID_DATA";
 
-/// The datasets folder: `$GYROAID_DATA` when set, else the team's data folder beside the
-/// workspace (where CI puts it).
+/// Where the datasets sit, relative to the folder that holds the checkout, when
+/// `$GYROAID_DATA` is not set (the layout CI uses).
+pub const DATA_BESIDE_CHECKOUT: &str = "shared/data";
+
+/// The datasets folder: `$GYROAID_DATA` when set, else [`DATA_BESIDE_CHECKOUT`] in the folder
+/// that holds the workspace.
 pub fn data_dir() -> PathBuf {
     match std::env::var_os(DATA_ENV) {
         Some(dir) if !dir.is_empty() => PathBuf::from(dir),
-        _ => Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/data"),
+        _ => {
+            // crates/testkit → the workspace → the folder holding it.
+            let workspace = Path::new(env!("CARGO_MANIFEST_DIR")).ancestors().nth(2);
+            let beside = workspace.and_then(Path::parent).unwrap_or(Path::new("."));
+            beside.join(DATA_BESIDE_CHECKOUT)
+        }
     }
 }
 
