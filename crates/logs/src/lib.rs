@@ -44,6 +44,7 @@
 //! bare name is instance 0.
 
 mod blackbox;
+pub mod csv;
 mod error;
 mod select;
 mod ulog;

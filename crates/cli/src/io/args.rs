@@ -2,9 +2,9 @@
 //! so that `--rate`, `--time`, `--gaps` and the rest mean the same everywhere (docs/cli.md,
 //! "Input").
 
-use super::csv_in::{ReadOptions, TimeSource};
 use super::exit::UsageError;
-use super::time::{DuplicatePolicy, GapPolicy, IrregularPolicy, TimePolicy};
+use gyroaid_logs::csv::time::{DuplicatePolicy, GapPolicy, IrregularPolicy, TimePolicy};
+use gyroaid_logs::csv::{ReadOptions, TimeSource};
 
 /// How to read the input log.
 #[derive(clap::Args, Clone, Debug, PartialEq)]

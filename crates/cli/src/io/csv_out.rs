@@ -1,4 +1,4 @@
-//! Writing CSV with units in the header, in the format [`crate::io::csv_in`] reads back.
+//! Writing CSV with units in the header, in the format [`gyroaid_logs::csv`] reads back.
 //!
 //! Columns hold SI values and are written in the unit each names (degrees at the edges):
 //! `t[s],gyro_x[deg/s]`. Numbers are printed by `ryu` (the shortest decimal that parses back

@@ -12,7 +12,8 @@
 //! `main` calls `run`, prints the error once as `gyroaid: error: <message>` and exits with
 //! [`exit_code`] of it.
 
-use super::error::{InputError, OutputError};
+use super::error::OutputError;
+use gyroaid_logs::csv::InputError;
 
 /// Success.
 pub const SUCCESS: i32 = 0;

@@ -1,7 +1,7 @@
 //! Reading a log for a command: the flag groups that say how ([`PlatformLogArgs`] for the
 //! commands that find their columns through a platform file, [`ColumnLogArgs`] for those whose
 //! columns are named on the command line), the column requests a platform's column map makes,
-//! and the reads themselves, on top of [`super::csv_in`].
+//! and the reads themselves, on top of the library's CSV reader [`gyroaid_logs::csv`].
 
 use anyhow::Context as _;
 use gyroaid_analysis::calibrate::ArrayRecord;
@@ -10,15 +10,50 @@ use gyroaid_analysis::progress::Progress;
 use gyroaid_analysis::tune::GyroRecord;
 use gyroaid_core::Axis;
 
-use super::args::ReadArgs;
-use super::csv_in::{
-    ColumnRequest, Input, ReadOptions, Table, TimeAxis, TimeSource, open_table, read_table,
-    read_table_with_progress,
+use gyroaid_analysis::progress::NoProgress;
+use gyroaid_logs::csv::time::{GapPolicy, IrregularPolicy, TimePolicy, TimeReport};
+use gyroaid_logs::csv::units::{Quantity, Unit};
+use gyroaid_logs::csv::{
+    self, ColumnRequest, Input, InputError, OpenTable, ReadOptions, Table, TimeAxis, TimeSource,
 };
+
+use super::args::ReadArgs;
 use super::exit::UsageError;
 use super::platform::platform_at_rate;
-use super::time::{GapPolicy, IrregularPolicy, TimePolicy, TimeReport};
-use super::units::{Quantity, Unit};
+use super::target::note_input;
+
+/// Opens a CSV log and reads its header ([`gyroaid_logs::csv::open_table`]), recording the
+/// file as one of the run's inputs so that no output may replace it ([`note_input`]).
+pub fn open_table<'p>(
+    input: &Input,
+    options: &ReadOptions,
+    progress: &'p dyn Progress,
+) -> Result<OpenTable<'p>, InputError> {
+    if let Input::Path(path) = input {
+        note_input(path);
+    }
+    csv::open_table(input, options, progress)
+}
+
+/// [`open_table`], then the requested columns read, the bytes of a file reported to
+/// `progress`.
+pub fn read_table_with_progress(
+    input: &Input,
+    columns: &[ColumnRequest],
+    options: &ReadOptions,
+    progress: &dyn Progress,
+) -> Result<Table, InputError> {
+    open_table(input, options, progress)?.read(columns)
+}
+
+/// [`read_table_with_progress`] without a progress bar.
+pub fn read_table(
+    input: &Input,
+    columns: &[ColumnRequest],
+    options: &ReadOptions,
+) -> Result<Table, InputError> {
+    read_table_with_progress(input, columns, options, &NoProgress)
+}
 
 /// How a log is read through a platform's column map (`filter`, `tune`): the input flags every
 /// command shares ([`ReadArgs`], docs/cli.md "Input") and `--allow-missing`.

@@ -4,10 +4,10 @@
 //!
 //! Reading:
 //! - [`log`]: how a command reads its log (the flag groups, a platform's column map, the
-//!   sensor-array reader) on top of
-//! - [`csv_in`]: CSV (gzip, stdin) → [`Table`], columns chosen by name, units converted;
-//! - [`units`]: units in headers (`gyro_x[deg/s]`) and their SI factors;
-//! - [`time`]: time stamps checked and repaired (duplicates, gaps, irregular rate);
+//!   sensor-array reader) on top of the library's CSV reader [`gyroaid_logs::csv`] (CSV, gzip,
+//!   stdin → [`Table`], columns chosen by name, units converted), re-exported here with its
+//!   [`units`] (units in headers, `gyro_x[deg/s]`, and their SI factors) and [`time`] (time
+//!   stamps checked and repaired: duplicates, gaps, irregular rate);
 //! - [`args`]: the shared input flags (`--rate`, `--time`, `--gaps`, ...) for clap;
 //! - [`platform`]: the platform file, loaded and validated once, matched to a log's rate.
 //!
@@ -28,7 +28,6 @@
 pub mod args;
 pub mod atomic;
 pub mod cleanup;
-pub mod csv_in;
 pub mod csv_out;
 mod error;
 pub mod exit;
@@ -38,14 +37,13 @@ pub mod output;
 pub mod platform;
 pub mod progress;
 pub mod target;
-pub mod time;
-pub mod units;
 
 pub use args::ReadArgs;
-pub use csv_in::{
-    Column, ColumnRequest, CsvReader, Input, OpenTable, ReadOptions, Table, TimeAxis, TimeSource,
-    open_table, read_table, read_table_from, read_table_with_progress,
+pub use error::OutputError;
+pub use gyroaid_logs::csv::{
+    Column, ColumnRequest, CsvReader, DuplicatePolicy, GapPolicy, Input, InputError,
+    IrregularPolicy, Location, OpenTable, Quantity, ReadOptions, Table, TimeAxis, TimePolicy,
+    TimeReport, TimeSource, Unit, read_table_from,
 };
-pub use error::{InputError, Location, OutputError};
-pub use time::{DuplicatePolicy, GapPolicy, IrregularPolicy, TimePolicy, TimeReport};
-pub use units::{Quantity, Unit};
+pub use gyroaid_logs::csv::{time, units};
+pub use log::{open_table, read_table, read_table_with_progress};

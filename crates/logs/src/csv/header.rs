@@ -7,8 +7,8 @@ use super::options::{
     BLOCK_BYTES, ColumnRequest, KNOWN_UNITS, ReadOptions, TIME_COLUMN_NAMES, TimeSource,
 };
 use super::scan::{Blocks, bytecount, count_fields, escape_bytes, first_content_line, trim_cr};
-use crate::io::error::{InputError, Location};
-use crate::io::units::{Quantity, Unit, UnitSuffix, split_name_unit};
+use crate::csv::error::{InputError, Location};
+use crate::csv::units::{Quantity, Unit, UnitSuffix, split_name_unit};
 
 /// The header: the first line that is neither blank nor a comment (without a header row, the
 /// field count of the first data line, the fields named `1`, `2`, ...). Returns the fields and

@@ -23,7 +23,8 @@
 use serde::Serialize;
 
 /// What to do with duplicated rows (same stamp, same values).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, clap::ValueEnum, Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, Serialize)]
+#[cfg_attr(feature = "clap", derive(clap::ValueEnum))]
 #[serde(rename_all = "snake_case")]
 pub enum DuplicatePolicy {
     /// Drop them and count them in the report.
@@ -34,7 +35,8 @@ pub enum DuplicatePolicy {
 }
 
 /// What to do with gaps (steps longer than 1.5 × the nominal step).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, clap::ValueEnum, Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, Serialize)]
+#[cfg_attr(feature = "clap", derive(clap::ValueEnum))]
 #[serde(rename_all = "snake_case")]
 pub enum GapPolicy {
     /// Stop with an error at the first gap.
@@ -47,7 +49,8 @@ pub enum GapPolicy {
 }
 
 /// What to do with steps that differ from the nominal step by more than the tolerance.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, clap::ValueEnum, Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, Serialize)]
+#[cfg_attr(feature = "clap", derive(clap::ValueEnum))]
 #[serde(rename_all = "snake_case")]
 pub enum IrregularPolicy {
     /// Stop with an error at the first irregular step.

@@ -5,9 +5,9 @@ use std::path::{Path, PathBuf};
 
 use serde::Serialize;
 
-use crate::io::error::{InputError, Location};
-use crate::io::time::{TimePolicy, TimeReport};
-use crate::io::units::{Quantity, Unit, UnitSuffix, split_name_unit};
+use crate::csv::error::{InputError, Location};
+use crate::csv::time::{TimePolicy, TimeReport};
+use crate::csv::units::{Quantity, Unit, UnitSuffix, split_name_unit};
 
 /// Bytes read and parsed per step.
 pub const BLOCK_BYTES: usize = 16 << 20;
@@ -172,7 +172,7 @@ pub enum TimeAxis {
         /// Number of samples.
         samples: usize,
     },
-    /// Stamps from a time column, s, after the checks of [`crate::io::time`].
+    /// Stamps from a time column, s, after the checks of [`crate::csv::time`].
     Stamps(Vec<f64>),
 }
 

@@ -3,7 +3,7 @@
 
 use std::io::Read;
 
-use crate::io::error::{InputError, Location};
+use crate::csv::error::{InputError, Location};
 
 /// Lines before each data row beyond one line per row: `(row, extra)` where `extra` is the
 /// count of blank and comment lines before `row` since the data began.

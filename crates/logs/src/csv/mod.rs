@@ -3,7 +3,7 @@
 //! # Format
 //!
 //! - A header row naming the columns, units in brackets (`gyro_x[deg/s]`, see
-//!   [`crate::io::units`]); or no header ([`ReadOptions::has_header`] = false), in which case
+//!   [`crate::csv::units`]); or no header ([`ReadOptions::has_header`] = false), in which case
 //!   the columns are named `1`, `2`, ... by position.
 //! - One delimiter ([`ReadOptions::delimiter`], `,` by default); no quoting inside data cells
 //!   (header cells may be double-quoted). Spaces around a cell are ignored. `\n` or `\r\n` line
@@ -33,11 +33,14 @@
 //! time base (`stamps`). [`open_table`] does the same for an [`Input`] (gzip, stdin, a
 //! progress bar); [`read_table`] and friends are the one-call forms.
 
+mod error;
 mod header;
 mod options;
 mod parse;
 mod scan;
 mod stamps;
+pub mod time;
+pub mod units;
 
 use std::fs::File;
 use std::io::{BufRead, BufReader, Read};
@@ -49,9 +52,11 @@ pub use options::{
     TimeSource,
 };
 
-use crate::io::error::{InputError, Location};
+pub use error::{InputError, Location};
 use header::HeaderField;
 use scan::Blocks;
+pub use time::{DuplicatePolicy, GapPolicy, IrregularPolicy, TimePolicy, TimeReport};
+pub use units::{Quantity, Unit};
 
 /// Reads a log: opens the input (gzip by extension, `-` for stdin), reads the requested
 /// columns in SI units and checks the time base. See the module docs for the format.
@@ -129,7 +134,6 @@ pub fn open_table<'p>(
     match input {
         Input::Path(path) => {
             let file = File::open(path).map_err(io_err)?;
-            crate::io::target::note_input(path);
             let size = file.metadata().map(|m| m.len()).ok();
             let gzip = path
                 .extension()

@@ -5,8 +5,8 @@ use super::header::{HeaderField, Layout};
 use super::options::{ReadOptions, TimeAxis};
 use super::parse::Rows;
 use super::scan::LineMap;
-use crate::io::error::{InputError, Location};
-use crate::io::time::{TimeDefect, TimeReport, regularize};
+use crate::csv::error::{InputError, Location};
+use crate::csv::time::{TimeDefect, TimeReport, regularize};
 
 /// The time base of the rows: the time column checked and repaired by
 /// [`regularize`] (the data columns, the first `n_columns` requests, take part in the

@@ -12,7 +12,7 @@ use super::scan::{
     Blocks, LineMap, bytecount, count_fields, escape_bytes, fill_into, is_blank, skip_spaces,
     split_at_newlines, trim_cr,
 };
-use crate::io::error::{InputError, Location};
+use crate::csv::error::{InputError, Location};
 
 /// The rows of a CSV, parsed into one SI column per slot of the layout.
 pub(super) struct Rows {
