@@ -16,10 +16,10 @@ use gyroaid_analysis::delay::{self, Frequencies, MeasureError, NamedSignal};
 use super::Context;
 use crate::export::results::DelayResult;
 use crate::export::{csv, text};
-use crate::io::Column;
 use crate::io::exit::UsageError;
 use crate::io::log::ColumnLogArgs;
 use crate::io::output::Outputs;
+use crate::io::{Column, Table, TimeAxis};
 
 /// Flags of `gyroaid delay`.
 #[derive(Debug, clap::Args)]
@@ -85,19 +85,13 @@ pub fn run(args: &Args, ctx: &Context) -> anyhow::Result<()> {
     let mut names = vec![args.reference.clone()];
     names.extend(args.signal.iter().cloned());
     let progress = ctx.progress();
-    let table = args
+    let mut table = args
         .input
-        .read_rates(&args.log, &names, progress.as_ref())?;
+        .read_rates_with(&args.log, &names, true, progress.as_ref())?;
     drop(progress);
     let fs = table.sample_rate_hz;
-    for c in &table.columns {
-        if let Some(i) = c.values.iter().position(|v| !v.is_finite()) {
-            return Err(UsageError(format!(
-                "column {:?}: sample {i} (0-based) is not finite; the delay needs gap-free data (use --gaps keep instead of fill)",
-                c.name
-            ))
-            .into());
-        }
+    if let Some(note) = keep_longest_finite_run(&mut table)? {
+        ctx.say(&note);
     }
     let frequencies = if args.freqs.is_empty() {
         Frequencies::Dominant
@@ -140,4 +134,58 @@ pub fn run(args: &Args, ctx: &Context) -> anyhow::Result<()> {
     }
     ctx.finish(files, &result, || text::delay(&result))?;
     Ok(())
+}
+
+/// Missing samples (NaN, as `--gaps fill` or a filter's output leaves them) break the sine
+/// fits and the correlation, and filling them would invent data, so the measurement runs on
+/// the longest stretch in which every column is finite. Returns a note when samples were left
+/// out; an error when no stretch is long enough to measure.
+fn keep_longest_finite_run(table: &mut Table) -> anyhow::Result<Option<String>> {
+    let n = table.len();
+    let finite = |i: usize| table.columns.iter().all(|c| c.values[i].is_finite());
+    let (mut best, mut start) = ((0, 0), None);
+    for i in 0..=n {
+        match (i < n && finite(i), start) {
+            (true, None) => start = Some(i),
+            (false, Some(s)) => {
+                if i - s > best.1 - best.0 {
+                    best = (s, i);
+                }
+                start = None;
+            }
+            _ => {}
+        }
+    }
+    let (a, b) = best;
+    if b - a == n {
+        return Ok(None);
+    }
+    if b - a < 16 {
+        return Err(UsageError(format!(
+            "{}: no stretch of 16 samples without missing (NaN) values in every column; the delay needs continuous data",
+            table.source
+        ))
+        .into());
+    }
+    let times = table.times_s();
+    let t0 = times.first().copied().unwrap_or(0.0);
+    let note = format!(
+        "note: {} of {n} samples are missing or lie outside the longest stretch without missing samples; the delay is measured on samples {}..{} ({:.3} s to {:.3} s)",
+        n - (b - a),
+        a + 1,
+        b,
+        times[a] - t0,
+        times[b - 1] - t0
+    );
+    for c in &mut table.columns {
+        c.values = c.values[a..b].to_vec();
+    }
+    table.time = match &table.time {
+        TimeAxis::Stamps(t) => TimeAxis::Stamps(t[a..b].to_vec()),
+        TimeAxis::Uniform { rate_hz, .. } => TimeAxis::Uniform {
+            rate_hz: *rate_hz,
+            samples: b - a,
+        },
+    };
+    Ok(Some(note))
 }

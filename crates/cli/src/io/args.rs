@@ -3,6 +3,7 @@
 //! "Input").
 
 use super::exit::UsageError;
+use super::flight::FlightChoice;
 use gyroaid_logs::csv::time::{DuplicatePolicy, GapPolicy, IrregularPolicy, TimePolicy};
 use gyroaid_logs::csv::{ReadOptions, TimeSource};
 
@@ -38,9 +39,36 @@ pub struct ReadArgs {
     /// The file has no header row; columns are named 1, 2, ... by position.
     #[arg(long)]
     pub no_header: bool,
+    /// PX4 ULog or blackbox logs: the topic, e.g. `sensor_combined`, `sensor_gyro:1`
+    /// (blackbox: `main`); by default the one topic that has all the columns.
+    #[arg(long, value_name = "TOPIC")]
+    pub topic: Option<String>,
+    /// Blackbox files holding several flights: which log, counted from 0.
+    #[arg(long, default_value_t = 0, value_name = "N")]
+    pub log_index: usize,
+}
+
+/// The time window of a log command (`--from`, `--to`), s after the log's first sample.
+#[derive(clap::Args, Clone, Debug, Default, PartialEq)]
+pub struct WindowArgs {
+    /// Use only the samples from this time on, s after the first sample (e.g. the static part
+    /// of a log).
+    #[arg(long, value_name = "S")]
+    pub from: Option<f64>,
+    /// Use only the samples up to this time, s after the first sample.
+    #[arg(long, value_name = "S")]
+    pub to: Option<f64>,
 }
 
 impl ReadArgs {
+    /// The log and topic of a flight-controller file these flags choose.
+    pub fn flight_choice(&self) -> FlightChoice {
+        FlightChoice {
+            topic: self.topic.clone(),
+            log_index: self.log_index,
+        }
+    }
+
     /// The reader options these flags ask for.
     pub fn to_options(&self) -> Result<ReadOptions, UsageError> {
         let delimiter = match self.delimiter.as_str() {

@@ -34,12 +34,13 @@ pub const BROKEN_PIPE: i32 = 141;
 pub struct UsageError(pub String);
 
 /// The exit code for an error, from the first cause in its chain that is one of ours
-/// ([`InputError`], [`UsageError`], `clap::Error`, and the libraries' parameter errors — a bad
+/// ([`InputError`], a flight-log reader's [`gyroaid_logs::Error`], [`UsageError`], `clap::Error`, and the libraries' parameter errors — a bad
 /// platform file, motion, filter, spectrum, level or delay parameter — → 2; [`OutputError`] → 3);
 /// anything else is an internal failure (1).
 pub fn exit_code(err: &anyhow::Error) -> i32 {
     for cause in err.chain() {
         if cause.is::<InputError>()
+            || cause.is::<gyroaid_logs::Error>()
             || cause.is::<UsageError>()
             || cause.is::<clap::Error>()
             || cause.is::<gyroaid_analysis::platform::PlatformError>()

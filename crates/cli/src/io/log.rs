@@ -17,10 +17,65 @@ use gyroaid_logs::csv::{
     self, ColumnRequest, Input, InputError, OpenTable, ReadOptions, Table, TimeAxis, TimeSource,
 };
 
-use super::args::ReadArgs;
+use super::args::{ReadArgs, WindowArgs};
 use super::exit::UsageError;
+use super::flight::{FlightChoice, FlightLog, sniff};
 use super::platform::platform_at_rate;
 use super::target::note_input;
+
+/// A log opened by its content (the one entry every command reads through): a PX4 ULog or
+/// blackbox log ([`super::flight`]), else CSV (plain or gzip), its header read.
+pub enum OpenLog<'p> {
+    /// A CSV log.
+    Csv(OpenTable<'p>),
+    /// A flight-controller log.
+    Flight(FlightLog),
+}
+
+impl OpenLog<'_> {
+    /// Whether the log has a column (CSV) or field (flight log) this request names.
+    pub fn has_column(&self, request: &ColumnRequest) -> bool {
+        match self {
+            OpenLog::Csv(t) => t.has_column(request),
+            OpenLog::Flight(f) => f.has_column(request),
+        }
+    }
+
+    /// Reads the requested columns, one column per request.
+    pub fn read(self, requests: &[ColumnRequest]) -> anyhow::Result<Table> {
+        match self {
+            OpenLog::Csv(t) => Ok(t.read(requests)?),
+            OpenLog::Flight(f) => f.read(requests, false),
+        }
+    }
+}
+
+/// Opens `input` by its content: a file starting with the ULog magic bytes or holding the
+/// blackbox start line is a flight-controller log (`choice` picks the log and topic); anything
+/// else, and standard input, is CSV (gzip by extension or magic bytes).
+pub fn open_log<'p>(
+    input: &Input,
+    options: &ReadOptions,
+    choice: &FlightChoice,
+    progress: &'p dyn Progress,
+) -> anyhow::Result<OpenLog<'p>> {
+    if let Input::Path(path) = input
+        && sniff(path).is_some()
+    {
+        note_input(path);
+        return Ok(OpenLog::Flight(FlightLog::open(
+            path, choice, options, progress,
+        )?));
+    }
+    if *choice != FlightChoice::default() {
+        return Err(UsageError(format!(
+            "{}: --topic and --log-index choose within a PX4 ULog or blackbox log; this input is CSV",
+            input.display_name()
+        ))
+        .into());
+    }
+    Ok(OpenLog::Csv(open_table(input, options, progress)?))
+}
 
 /// Opens a CSV log and reads its header ([`gyroaid_logs::csv::open_table`]), recording the
 /// file as one of the run's inputs so that no output may replace it ([`note_input`]).
@@ -66,6 +121,9 @@ pub struct PlatformLogArgs {
     /// predict through them; the low-passes output NaN).
     #[arg(long)]
     pub allow_missing: bool,
+    /// The time window.
+    #[command(flatten)]
+    pub window: WindowArgs,
 }
 
 impl PlatformLogArgs {
@@ -142,12 +200,8 @@ pub fn read_platform_log(
     progress: &dyn Progress,
 ) -> anyhow::Result<Table> {
     let options = args.options(platform)?;
-    Ok(read_table_with_progress(
-        input,
-        &args.requests(requests),
-        &options,
-        progress,
-    )?)
+    let log = open_log(input, &options, &args.input.flight_choice(), progress)?;
+    args.window.apply(log.read(&args.requests(requests))?)
 }
 
 /// Reads `required` and, when the log has every one of them, the columns of `group` too (one
@@ -161,13 +215,14 @@ pub fn read_platform_log_with_group(
     progress: &dyn Progress,
 ) -> anyhow::Result<(Table, bool)> {
     let options = args.options(platform)?;
-    let log = open_table(input, &options, progress)?;
+    let log = open_log(input, &options, &args.input.flight_choice(), progress)?;
     let with_group = group.iter().all(|r| log.has_column(r));
     let mut requests = required.to_vec();
     if with_group {
         requests.extend(group.iter().cloned());
     }
-    Ok((log.read(&args.requests(&requests))?, with_group))
+    let table = args.window.apply(log.read(&args.requests(&requests))?)?;
+    Ok((table, with_group))
 }
 
 /// A static log read for measuring `R` and `Q` (`tune`, `filter --tune-from`): the gyro of
@@ -256,13 +311,9 @@ pub struct ColumnLogArgs {
     /// The shared input flags.
     #[command(flatten)]
     pub read: ReadArgs,
-    /// Analyse only the samples from this time on, s after the first sample (e.g. the static
-    /// part of a log).
-    #[arg(long, value_name = "S")]
-    pub from: Option<f64>,
-    /// Analyse only the samples up to this time, s after the first sample.
-    #[arg(long, value_name = "S")]
-    pub to: Option<f64>,
+    /// The time window.
+    #[command(flatten)]
+    pub window: WindowArgs,
 }
 
 impl ColumnLogArgs {
@@ -271,6 +322,18 @@ impl ColumnLogArgs {
         &self,
         log: &str,
         columns: &[String],
+        progress: &dyn Progress,
+    ) -> anyhow::Result<Table> {
+        self.read_rates_with(log, columns, false, progress)
+    }
+
+    /// [`ColumnLogArgs::read_rates`]; with `allow_missing`, NaN and empty cells are read as
+    /// missing samples (NaN).
+    pub fn read_rates_with(
+        &self,
+        log: &str,
+        columns: &[String],
+        allow_missing: bool,
         progress: &dyn Progress,
     ) -> anyhow::Result<Table> {
         let options = self.read.to_options()?;
@@ -288,14 +351,46 @@ impl ColumnLogArgs {
         }
         let requests = columns
             .iter()
-            .map(|c| ColumnRequest::parse(c, Quantity::AngularRate))
-            .collect::<Result<Vec<_>, _>>()?;
-        let table = read_table_with_progress(&Input::from_arg(log), &requests, &options, progress)?;
-        self.window(table)
+            .flat_map(|c| expand_range(c))
+            .map(|c| {
+                let r = ColumnRequest::parse(&c, Quantity::AngularRate)?;
+                Ok(if allow_missing {
+                    r.allow_non_finite()
+                } else {
+                    r
+                })
+            })
+            .collect::<Result<Vec<_>, InputError>>()?;
+        let input = Input::from_arg(log);
+        let table = match open_log(&input, &options, &self.read.flight_choice(), progress)? {
+            OpenLog::Csv(t) => t.read(&requests)?,
+            OpenLog::Flight(f) => f.read(&requests, true)?,
+        };
+        self.window.apply(table)
     }
+}
 
+/// `name[a..b]` (with an optional unit after it, `gyroADC[0..2][deg/s]`) as the columns
+/// `name[a]` to `name[b]`; anything else as itself.
+fn expand_range(spec: &str) -> Vec<String> {
+    let parsed = (|| {
+        let open = spec.find('[')?;
+        let close = open + spec[open..].find(']')?;
+        let (a, b) = spec[open + 1..close].split_once("..")?;
+        let (a, b): (usize, usize) = (a.trim().parse().ok()?, b.trim().parse().ok()?);
+        (a <= b && b - a < 1024).then_some((open, close, a, b))
+    })();
+    match parsed {
+        Some((open, close, a, b)) => (a..=b)
+            .map(|i| format!("{}[{i}]{}", &spec[..open], &spec[close + 1..]))
+            .collect(),
+        None => vec![spec.to_string()],
+    }
+}
+
+impl WindowArgs {
     /// Keeps the samples with `from ≤ t − t₀ ≤ to` (`--from`, `--to`).
-    fn window(&self, mut table: Table) -> anyhow::Result<Table> {
+    pub fn apply(&self, mut table: Table) -> anyhow::Result<Table> {
         if self.from.is_none() && self.to.is_none() {
             return Ok(table);
         }
@@ -393,7 +488,13 @@ pub fn read_array_log(log: &str, platform: &Platform) -> anyhow::Result<(ArrayRe
         },
         ..ReadOptions::default()
     };
-    let table = read_table(&Input::from_arg(log), &requests, &options)?;
+    let table = open_log(
+        &Input::from_arg(log),
+        &options,
+        &FlightChoice::default(),
+        &NoProgress,
+    )?
+    .read(&requests)?;
     let ng = platform.gyros.len();
     let na = platform.accelerometers.len();
     let record = ArrayRecord {

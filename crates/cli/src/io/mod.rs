@@ -8,6 +8,7 @@
 //!   stdin → [`Table`], columns chosen by name, units converted), re-exported here with its
 //!   [`units`] (units in headers, `gyro_x[deg/s]`, and their SI factors) and [`time`] (time
 //!   stamps checked and repaired: duplicates, gaps, irregular rate);
+//! - [`flight`]: PX4 ULog and blackbox logs (told by content) read into the same [`Table`];
 //! - [`args`]: the shared input flags (`--rate`, `--time`, `--gaps`, ...) for clap;
 //! - [`platform`]: the platform file, loaded and validated once, matched to a log's rate.
 //!
@@ -31,6 +32,7 @@ pub mod cleanup;
 pub mod csv_out;
 mod error;
 pub mod exit;
+pub mod flight;
 pub mod json;
 pub mod log;
 pub mod output;

@@ -272,6 +272,22 @@ pub enum InputError {
         /// The number of irregular steps.
         count: usize,
     },
+    /// A time column without a unit whose steps only make sense as ms or µs.
+    #[error(
+        "{at}: the time column states no unit, and read as seconds its median step \
+         is {} s; it looks like a clock in {unit}: state the unit ({suggestion}), or [s] if \
+         the steps really are seconds", sig(*.step)
+    )]
+    UnstatedTimeUnit {
+        /// The file and the time column.
+        at: Location,
+        /// The median step, in the column's numbers.
+        step: f64,
+        /// The likely unit(s): `"us"`, `"ms"`, `"ms or us"`.
+        unit: &'static str,
+        /// The flag that says so.
+        suggestion: String,
+    },
     /// An option value that cannot work (a rate ≤ 0, a delimiter that is a digit, ...).
     #[error("{at}: {message}")]
     BadOption {
@@ -304,6 +320,7 @@ impl InputError {
             | InputError::DuplicateTime { at, .. }
             | InputError::Gap { at, .. }
             | InputError::IrregularRate { at, .. }
+            | InputError::UnstatedTimeUnit { at, .. }
             | InputError::BadOption { at, .. } => at,
         }
     }

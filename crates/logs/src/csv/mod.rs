@@ -55,6 +55,7 @@ pub use options::{
 pub use error::{InputError, Location};
 use header::HeaderField;
 use scan::Blocks;
+pub use stamps::time_defect_error;
 pub use time::{DuplicatePolicy, GapPolicy, IrregularPolicy, TimePolicy, TimeReport};
 pub use units::{Quantity, Unit};
 
@@ -119,7 +120,7 @@ impl Drop for OpenTable<'_> {
     }
 }
 
-/// Opens `input` (gzip when a file name ends in `.gz` or standard input starts with the gzip
+/// Opens `input` (gzip when a file name ends in `.gz` or the input starts with the gzip
 /// magic bytes) and reads its header; the bytes of a file are reported to `progress`.
 pub fn open_table<'p>(
     input: &Input,
@@ -135,9 +136,20 @@ pub fn open_table<'p>(
         Input::Path(path) => {
             let file = File::open(path).map_err(io_err)?;
             let size = file.metadata().map(|m| m.len()).ok();
-            let gzip = path
-                .extension()
-                .is_some_and(|e| e.eq_ignore_ascii_case("gz"));
+            let mut magic = [0u8; 2];
+            // Only a regular file can be looked into and rewound; a FIFO is told by its name.
+            let regular = file.metadata().is_ok_and(|m| m.is_file());
+            let gzip_magic = regular && {
+                use std::io::{Seek, SeekFrom};
+                let mut f = &file;
+                let n = f.read(&mut magic).unwrap_or(0);
+                let _ = f.seek(SeekFrom::Start(0));
+                n == 2 && magic == [0x1f, 0x8b]
+            };
+            let gzip = gzip_magic
+                || path
+                    .extension()
+                    .is_some_and(|e| e.eq_ignore_ascii_case("gz"));
             progress.start(size.unwrap_or(0), &format!("reading {name}"));
             let counted = Counting {
                 inner: file,
@@ -264,7 +276,7 @@ impl<R: Read + Send> CsvReader<R> {
             &layout,
             &mut rows,
             columns.len(),
-            time_request.is_some(),
+            time_request.as_ref(),
         )?;
         let data = &mut rows.data;
         let mut used = vec![false; data.len()];

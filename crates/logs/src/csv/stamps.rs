@@ -2,9 +2,10 @@
 //! turned into messages naming the line.
 
 use super::header::{HeaderField, Layout};
-use super::options::{ReadOptions, TimeAxis};
+use super::options::{ColumnRequest, ReadOptions, TimeAxis};
 use super::parse::Rows;
 use super::scan::LineMap;
+use super::units::UnitSuffix;
 use crate::csv::error::{InputError, Location};
 use crate::csv::time::{TimeDefect, TimeReport, regularize};
 
@@ -18,12 +19,12 @@ pub(super) fn time_base(
     layout: &Layout,
     rows: &mut Rows,
     n_columns: usize,
-    has_time_column: bool,
+    time_request: Option<&ColumnRequest>,
 ) -> Result<(TimeAxis, TimeReport), InputError> {
     let Rows { data, rows, lines } = rows;
     let rows = *rows;
     let line_of_row = |row: usize| lines.line_of_row(row);
-    if has_time_column {
+    if let Some(time_request) = time_request {
         let time_slot = *layout
             .slot_of_request
             .last()
@@ -43,6 +44,9 @@ pub(super) fn time_base(
                 slots_in_order.push(slot);
                 others.push(std::mem::take(&mut data[slot]));
             }
+        }
+        if time_request.unit.is_none() && header_fields[r.field].unit == UnitSuffix::None {
+            check_unitless_time(name, r.field, &time_header, &times)?;
         }
         let result = regularize(
             times,
@@ -96,6 +100,17 @@ fn time_error(
     defect: TimeDefect,
 ) -> InputError {
     let at = |row: usize| Location::cell(name, lines.line_of_row(row), field + 1, header);
+    time_defect_error(name, &at, tolerance_percent, defect)
+}
+
+/// The error for a time defect that the policy refuses; `at` places a row (0-based, as read)
+/// in the input: a CSV cell, or a sample of a flight-controller log. `name` is the input.
+pub fn time_defect_error(
+    name: &str,
+    at: &dyn Fn(usize) -> Location,
+    tolerance_percent: f64,
+    defect: TimeDefect,
+) -> InputError {
     match defect {
         TimeDefect::NonFinite { row } => InputError::NonFinite {
             at: at(row),
@@ -156,4 +171,58 @@ fn time_error(
                 .to_string(),
         },
     }
+}
+
+/// A time column with no unit is read as seconds; when its median step is a second or more,
+/// the numbers are almost surely a microsecond or millisecond clock (PX4's `timestamp`,
+/// Betaflight's `time`), so the read stops and says which unit to state rather than misread
+/// them. A log that really steps by seconds states `[s]`.
+fn check_unitless_time(
+    name: &str,
+    field: usize,
+    header: &str,
+    times: &[f64],
+) -> Result<(), InputError> {
+    let Some(step) = median_step(times) else {
+        return Ok(());
+    };
+    if step < 1.0 {
+        return Ok(());
+    }
+    let column = crate::csv::units::split_name_unit(header).name;
+    let unit = if step >= 100.0 {
+        "us"
+    } else if step < 10.0 {
+        "ms"
+    } else {
+        "ms or us"
+    };
+    let example = if unit == "ms" { "ms" } else { "us" };
+    Err(InputError::UnstatedTimeUnit {
+        at: Location {
+            file: name.to_string(),
+            line: 0,
+            column: Some((field + 1, header.to_string())),
+        },
+        step,
+        unit,
+        suggestion: format!("--time '{column}[{example}]'"),
+    })
+}
+
+/// The median of the positive steps of (at most 10 001 evenly spread) stamps.
+fn median_step(times: &[f64]) -> Option<f64> {
+    let stride = (times.len() / 10_000).max(1);
+    let mut steps: Vec<f64> = times
+        .windows(2)
+        .step_by(stride)
+        .map(|w| w[1] - w[0])
+        .filter(|d| d.is_finite() && *d > 0.0)
+        .collect();
+    if steps.is_empty() {
+        return None;
+    }
+    let mid = steps.len() / 2;
+    let (_, m, _) = steps.select_nth_unstable_by(mid, f64::total_cmp);
+    Some(*m)
 }

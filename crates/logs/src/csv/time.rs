@@ -139,12 +139,20 @@ pub struct TimeReport {
     pub first_irregular_line: Option<u64>,
     /// Largest |step/T − 1| among the steps that are not gaps.
     pub max_step_deviation: f64,
+    /// Records of a flight-controller log (blackbox frames, ULog messages) that were corrupt
+    /// and skipped (always 0 for CSV).
+    pub corrupt_records: usize,
+    /// Blackbox frames that decoded but were dropped (predicted from a lost frame, or with
+    /// an implausible time).
+    pub rejected_frames: usize,
+    /// What the flight-log reader skipped, in words, when anything was.
+    pub damage: Option<String>,
 }
 
 impl TimeReport {
     /// Whether any defect was found.
     pub fn has_defects(&self) -> bool {
-        self.duplicates > 0 || self.gaps > 0 || self.irregular_steps > 0
+        self.duplicates > 0 || self.gaps > 0 || self.irregular_steps > 0 || self.damage.is_some()
     }
 
     /// A one-line summary for humans ("3 duplicated rows dropped; 2 gaps (5 missing samples)
@@ -170,6 +178,9 @@ impl TimeReport {
                 self.irregular_steps,
                 100.0 * self.max_step_deviation
             ));
+        }
+        if let Some(damage) = &self.damage {
+            parts.push(damage.clone());
         }
         parts.join("; ")
     }
