@@ -7,7 +7,8 @@ mod analysis; // `noise`, `response`, `delay` against closed forms and R avar
 mod array; // `calibrate`, `array-eval` and the example platform files on real arrays
 mod bad_input; // the bad-input corpus and usage errors through the binary
 mod commands; // `simulate` → `filter` → `tune` → `reproduce` on the default platform
-mod docs; // the docs: every module named, nothing outside the repository, examples valid and run
+mod docs;
+mod flight_logs; // issue 15: ULog and blackbox logs through the commands, against their CSV exports // the docs: every module named, nothing outside the repository, examples valid and run
 mod hostile; // issue 17: outputs that destroy nothing, no panics, bounded messages
 mod io_corpus; // the reader on the bad- and good-input corpus
 mod io_float; // correctly rounded number decoding
