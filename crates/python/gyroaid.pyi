@@ -270,15 +270,20 @@ def read_log(
     topic: Optional[str] = None,
     log: int = 0,
     scaling: Literal["si", "as_logged"] = "si",
+    time: Optional[str] = None,
 ) -> LogTable:
-    """Reads a PX4 ULog (.ulg) or Betaflight/INAV/EmuFlight blackbox log (.bbl, .bfl, .txt),
-    the format told by content. fields: selections such as "gyro_rad[0..2]", "gyroADC",
+    """Reads a PX4 ULog (.ulg), a Betaflight/INAV/EmuFlight blackbox log (.bbl, .bfl, .txt) or
+    a CSV log (plain or gzip), the format told by content. fields: selections such as "gyro_rad[0..2]", "gyroADC",
     "motor[..]" (None: every field of the topic); topic: a ULog message ("sensor_combined",
     "sensor_gyro:1") or a blackbox frame kind ("main"), None to pick the topic holding the
     fields; log: which log of a multi-log blackbox file, from 0. Under scaling="si" gyro rates
     are rad/s and accelerations m/s^2. Damaged records are skipped and reported under
     "damage"; an unreadable file raises ValueError naming the file and byte offset.
-    CSV files are read by the command line only (not yet by this package)."""
+    CSV is read by the command line's reader: columns by header text (units in brackets,
+    `gyro_x[deg/s]`, converted to SI unless scaling="as_logged"; no unit: a plain number), the
+    time from `time` (a column, with its unit: "timestamp[us]") or a `t`/`time` column, gaps
+    kept, irregular steps accepted, exactly repeated rows dropped (counted under "damage");
+    a bad cell raises ValueError naming the file, line and column."""
 
 class Platform:
     """A validated platform: its gyros and accelerometers, their noise and geometry, the sample

@@ -105,6 +105,16 @@ impl OpenTable<'_> {
         self.reader.as_ref().is_some_and(|r| r.has_column(request))
     }
 
+    /// The header cells as written (see [`CsvReader::headers`]).
+    pub fn headers(&self) -> impl Iterator<Item = &str> {
+        self.reader.iter().flat_map(|r| r.headers())
+    }
+
+    /// The header cell of the time column (see [`CsvReader::time_header`]).
+    pub fn time_header(&self) -> Option<String> {
+        self.reader.as_ref().and_then(|r| r.time_header())
+    }
+
     /// Reads the requested columns (see [`CsvReader::read`]).
     pub fn read(mut self, columns: &[ColumnRequest]) -> Result<Table, InputError> {
         let reader = self.reader.take().expect("an open table is read once");
@@ -236,6 +246,15 @@ impl<R: Read + Send> CsvReader<R> {
     /// The header cells as written (`1`, `2`, ... without a header row).
     pub fn headers(&self) -> impl Iterator<Item = &str> {
         self.fields.iter().map(|f| f.header.as_str())
+    }
+
+    /// The header cell of the column the time will be read from, when it is there (the
+    /// options' time column, or a `t`/`time` column).
+    pub fn time_header(&self) -> Option<String> {
+        let request =
+            header::time_request(&self.name, 1, &self.fields, &self.options).ok()??;
+        let field = *header::matching_fields(&self.fields, &request).first()?;
+        Some(self.fields[field].header.clone())
     }
 
     /// Whether the header has a column this request names (by name or header text, else by
