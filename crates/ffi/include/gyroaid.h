@@ -5,6 +5,7 @@
 #ifndef GYROAID_H
 #define GYROAID_H
 
+#include <stddef.h>
 #include <stdint.h>
 
 /**
@@ -63,7 +64,8 @@
 #define GYROAID_ERR_X0 -10
 
 /**
- * The bias-aware filter's steady-state Riccati solve did not converge.
+ * A steady-state Riccati solve did not converge (the bias-aware filter's, or the optimal
+ * filter's: a model with a mode that is unstable and that the measurements cannot see).
  */
 #define GYROAID_ERR_NO_CONVERGENCE -11
 
@@ -87,6 +89,29 @@
  * The notch's `bandwidth_hz` is not finite, not > 0, or not below the Nyquist frequency.
  */
 #define GYROAID_ERR_BANDWIDTH_HZ -15
+
+/**
+ * The optimal filter's `phi` (state transition) is NULL, not finite, or not representable in
+ * the filter's float type.
+ */
+#define GYROAID_ERR_PHI -16
+
+/**
+ * The optimal filter's `q_process` (process-noise covariance) is NULL, not finite, or not a
+ * covariance (symmetric with a non-negative diagonal).
+ */
+#define GYROAID_ERR_Q_PROCESS -17
+
+/**
+ * The optimal filter's `h` (measurement matrix) is NULL, not finite, or not representable.
+ */
+#define GYROAID_ERR_H -18
+
+/**
+ * The optimal filter's `r_measurement` (measurement-noise covariance) is NULL, not finite, or
+ * not symmetric positive definite.
+ */
+#define GYROAID_ERR_R_MEASUREMENT -19
 
 /**
  * Words (`uint64_t`) of storage in a [`gyroaid_kalman`]; its size is `8 * (GYROAID_KALMAN_WORDS + 1)` bytes.
@@ -147,6 +172,42 @@
  * Words (`uint64_t`) of storage in a [`gyroaid_pt1_f32`]; its size is `8 * (GYROAID_PT1_F32_WORDS + 1)` bytes.
  */
 #define GYROAID_PT1_F32_WORDS 2
+
+/**
+ * States of [`gyroaid_optimal`]: rate, angular acceleration, gyro and accelerometer bandwidth
+ * states (the model of a platform with first-order sensors).
+ */
+#define GYROAID_OPTIMAL_STATES 4
+
+/**
+ * Measurements of [`gyroaid_optimal`]: gyro, angular acceleration.
+ */
+#define GYROAID_OPTIMAL_MEASUREMENTS 2
+
+/**
+ * States of [`gyroaid_optimal_gyro`]: rate, angular acceleration, gyro bandwidth state.
+ */
+#define GYROAID_OPTIMAL_GYRO_STATES 3
+
+/**
+ * Words (`uint64_t`) of storage in a [`gyroaid_optimal`]; its size is `8 * (GYROAID_OPTIMAL_WORDS + 1)` bytes.
+ */
+#define GYROAID_OPTIMAL_WORDS 212
+
+/**
+ * Words (`uint64_t`) of storage in a [`gyroaid_optimal_f32`]; its size is `8 * (GYROAID_OPTIMAL_F32_WORDS + 1)` bytes.
+ */
+#define GYROAID_OPTIMAL_F32_WORDS 178
+
+/**
+ * Words (`uint64_t`) of storage in a [`gyroaid_optimal_gyro`]; its size is `8 * (GYROAID_OPTIMAL_GYRO_WORDS + 1)` bytes.
+ */
+#define GYROAID_OPTIMAL_GYRO_WORDS 109
+
+/**
+ * Words (`uint64_t`) of storage in a [`gyroaid_optimal_gyro_f32`]; its size is `8 * (GYROAID_OPTIMAL_GYRO_F32_WORDS + 1)` bytes.
+ */
+#define GYROAID_OPTIMAL_GYRO_F32_WORDS 92
 
 /**
  * The paper's time-varying rate Kalman filter (Lin et al. 2011, eqs. 6–10), physical reading:
@@ -323,6 +384,74 @@ typedef struct gyroaid_pt1_f32 {
   uint32_t reserved;
   uint64_t words[GYROAID_PT1_F32_WORDS];
 } gyroaid_pt1_f32;
+
+/**
+ * The optimal (model) filter of a gyro and an angular acceleration: the steady-state Kalman
+ * filter of a discrete model with 4 states (state 0 the rate, rad/s) and 2 measurements
+ * (`[gyro rad/s, angular acceleration rad/s²]`), `x_k = A x_{k−1} + K z_k`, 24
+ * multiply-adds per step. The host designs the model (docs/c-api.md); init solves its
+ * Riccati equation. A NaN measurement is missing: with one present the filter updates
+ * with it alone, with none it predicts.
+ *
+ * Double precision arithmetic; the Riccati solve and the frequency-response getters run in double. Caller-owned
+ * (static or stack), no heap; initialize with [`gyroaid_optimal_init`]. The fields are private to the
+ * library.
+ */
+typedef struct gyroaid_optimal {
+  uint32_t tag;
+  uint32_t reserved;
+  uint64_t words[GYROAID_OPTIMAL_WORDS];
+} gyroaid_optimal;
+
+/**
+ * The optimal (model) filter of a gyro and an angular acceleration: the steady-state Kalman
+ * filter of a discrete model with 4 states (state 0 the rate, rad/s) and 2 measurements
+ * (`[gyro rad/s, angular acceleration rad/s²]`), `x_k = A x_{k−1} + K z_k`, 24
+ * multiply-adds per step. The host designs the model (docs/c-api.md); init solves its
+ * Riccati equation. A NaN measurement is missing: with one present the filter updates
+ * with it alone, with none it predicts.
+ *
+ * Single precision (`float`) arithmetic; the Riccati solve and the frequency-response getters run in double. Caller-owned
+ * (static or stack), no heap; initialize with [`gyroaid_optimal_f32_init`]. The fields are private to the
+ * library.
+ */
+typedef struct gyroaid_optimal_f32 {
+  uint32_t tag;
+  uint32_t reserved;
+  uint64_t words[GYROAID_OPTIMAL_F32_WORDS];
+} gyroaid_optimal_f32;
+
+/**
+ * The optimal (model) filter of a gyro alone: the steady-state Kalman filter of a discrete
+ * model with 3 states (state 0 the rate, rad/s) and the gyro as its one measurement,
+ * `x_k = A x_{k−1} + K z_k`, 12 multiply-adds per step. The host designs the model
+ * (docs/c-api.md); init solves its Riccati equation. A NaN gyro sample predicts only.
+ *
+ * Double precision arithmetic; the Riccati solve and the frequency-response getters run in double. Caller-owned
+ * (static or stack), no heap; initialize with [`gyroaid_optimal_gyro_init`]. The fields are private to the
+ * library.
+ */
+typedef struct gyroaid_optimal_gyro {
+  uint32_t tag;
+  uint32_t reserved;
+  uint64_t words[GYROAID_OPTIMAL_GYRO_WORDS];
+} gyroaid_optimal_gyro;
+
+/**
+ * The optimal (model) filter of a gyro alone: the steady-state Kalman filter of a discrete
+ * model with 3 states (state 0 the rate, rad/s) and the gyro as its one measurement,
+ * `x_k = A x_{k−1} + K z_k`, 12 multiply-adds per step. The host designs the model
+ * (docs/c-api.md); init solves its Riccati equation. A NaN gyro sample predicts only.
+ *
+ * Single precision (`float`) arithmetic; the Riccati solve and the frequency-response getters run in double. Caller-owned
+ * (static or stack), no heap; initialize with [`gyroaid_optimal_gyro_f32_init`]. The fields are private to the
+ * library.
+ */
+typedef struct gyroaid_optimal_gyro_f32 {
+  uint32_t tag;
+  uint32_t reserved;
+  uint64_t words[GYROAID_OPTIMAL_GYRO_F32_WORDS];
+} gyroaid_optimal_gyro_f32;
 
 #ifdef __cplusplus
 extern "C" {
@@ -836,6 +965,320 @@ float gyroaid_pt1_f32_step(struct gyroaid_pt1_f32 *f, float gyro_rad_s);
  * As [`gyroaid_pt1_f32_step`].
  */
 int gyroaid_pt1_f32_reset(struct gyroaid_pt1_f32 *f, float x0);
+
+/**
+ * Initializes a [`gyroaid_optimal`] from its discrete model (every matrix row-major, SI units, state 0
+ * the rate), the steady Kalman filter of `x_{k+1} = Φ x_k + w_k`, `z_k = H x_k + v_k`:
+ *
+ * * `sample_period_s`: sample period `T`, s;
+ * * `phi`: `Φ`, 4 × 4 doubles;
+ * * `q_process`: `Q = E[w wᵀ]`, 4 × 4 doubles (symmetric, positive semi-definite);
+ * * `h`: `H`, 2 × 4 doubles (row 0 the gyro, row 1 the angular acceleration);
+ * * `r_measurement`: `R = E[v vᵀ]`, 2 × 2 doubles (symmetric positive definite);
+ * * `x0`: the initial rate, rad/s (the filter starts at its steady state for a constant gyro
+ *   `x0` and zero angular acceleration).
+ *
+ * Solves the Riccati equation (a few hundred microseconds, no heap; a few kilobytes of stack).
+ * Returns `GYROAID_OK` (0) or a negative error code naming the parameter
+ * (`GYROAID_ERR_PHI`, `GYROAID_ERR_Q_PROCESS`, `GYROAID_ERR_H`, `GYROAID_ERR_R_MEASUREMENT`,
+ * `GYROAID_ERR_NO_CONVERGENCE` for a model without a stable steady filter).
+ *
+ * # Safety
+ *
+ * `f` is NULL or points to writable, aligned memory for a `gyroaid_optimal`; each matrix pointer is NULL
+ * or points to as many readable doubles as stated.
+ */
+int gyroaid_optimal_init(struct gyroaid_optimal *f, double sample_period_s, const double *phi, const double *q_process, const double *h, const double *r_measurement, double x0);
+
+/**
+ * One step: the gyro rate `gyro_rad_s` (rad/s) and the angular acceleration `alpha_rad_s2`
+ * (rad/s²) measured at the same instant (NaN when missing); returns the rate estimate, rad/s.
+ * NaN when `f` is NULL or not initialized.
+ *
+ * # Safety
+ *
+ * `f` is NULL or points to a `gyroaid_optimal` that is zeroed or was passed to an init function (or is
+ * a bitwise copy of one), not accessed concurrently.
+ */
+double gyroaid_optimal_step(struct gyroaid_optimal *f, double gyro_rad_s, double alpha_rad_s2);
+
+/**
+ * Runs `n` samples: `out_rad_s[k]` from `gyro_rad_s[k]` and `alpha_rad_s2[k]` (`alpha_rad_s2` NULL: every angular acceleration missing),
+ * exactly as `n` calls of [`gyroaid_optimal_step`]. `out_rad_s` may be one of the inputs (in place).
+ * Returns `GYROAID_OK`, `GYROAID_ERR_NULL` (`f`, or with `n > 0` `gyro_rad_s` or
+ * `out_rad_s`, NULL) or `GYROAID_ERR_NOT_INITIALIZED`; on an error nothing is written.
+ *
+ * # Safety
+ *
+ * As [`gyroaid_optimal_step`]; the arrays hold `n` doubles each (`alpha_rad_s2` may be NULL).
+ */
+int gyroaid_optimal_step_slice(struct gyroaid_optimal *f, const double *gyro_rad_s, const double *alpha_rad_s2, double *out_rad_s, size_t n);
+
+/**
+ * Restarts the estimate at `x0` (rad/s) as the init function did, keeping the configuration.
+ * Returns `GYROAID_OK`, `GYROAID_ERR_NULL`, `GYROAID_ERR_NOT_INITIALIZED` or `GYROAID_ERR_X0`.
+ *
+ * # Safety
+ *
+ * As [`gyroaid_optimal_step`].
+ */
+int gyroaid_optimal_reset(struct gyroaid_optimal *f, double x0);
+
+/**
+ * The steady gain of the rate on the gyro innovation, `K[0][0]` (1); NaN when `f` is NULL or
+ * not initialized.
+ *
+ * # Safety
+ *
+ * As [`gyroaid_optimal_step`].
+ */
+double gyroaid_optimal_steady_gain(const struct gyroaid_optimal *f);
+
+/**
+ * The gyro/accelerometer crossover, Hz: the lowest frequency at which the gyro path's gain
+ * falls to 1/√2 (−3 dB); below it the gyro carries the rate, above it the accelerometers.
+ * NaN when the gain stays above 1/√2 up to Nyquist, or `f` is NULL or not initialized. A
+ * search over the frequency response (about a millisecond): call it at init, not per step.
+ *
+ * # Safety
+ *
+ * As [`gyroaid_optimal_step`].
+ */
+double gyroaid_optimal_crossover_hz(const struct gyroaid_optimal *f);
+
+/**
+ * Initializes a [`gyroaid_optimal_f32`] from its discrete model (every matrix row-major, SI units, state 0
+ * the rate), the steady Kalman filter of `x_{k+1} = Φ x_k + w_k`, `z_k = H x_k + v_k`:
+ *
+ * * `sample_period_s`: sample period `T`, s;
+ * * `phi`: `Φ`, 4 × 4 doubles;
+ * * `q_process`: `Q = E[w wᵀ]`, 4 × 4 doubles (symmetric, positive semi-definite);
+ * * `h`: `H`, 2 × 4 doubles (row 0 the gyro, row 1 the angular acceleration);
+ * * `r_measurement`: `R = E[v vᵀ]`, 2 × 2 doubles (symmetric positive definite);
+ * * `x0`: the initial rate, rad/s (the filter starts at its steady state for a constant gyro
+ *   `x0` and zero angular acceleration).
+ *
+ * Solves the Riccati equation (a few hundred microseconds, no heap; a few kilobytes of stack).
+ * Returns `GYROAID_OK` (0) or a negative error code naming the parameter
+ * (`GYROAID_ERR_PHI`, `GYROAID_ERR_Q_PROCESS`, `GYROAID_ERR_H`, `GYROAID_ERR_R_MEASUREMENT`,
+ * `GYROAID_ERR_NO_CONVERGENCE` for a model without a stable steady filter).
+ *
+ * # Safety
+ *
+ * `f` is NULL or points to writable, aligned memory for a `gyroaid_optimal_f32`; each matrix pointer is NULL
+ * or points to as many readable doubles as stated.
+ */
+int gyroaid_optimal_f32_init(struct gyroaid_optimal_f32 *f, double sample_period_s, const double *phi, const double *q_process, const double *h, const double *r_measurement, float x0);
+
+/**
+ * One step: the gyro rate `gyro_rad_s` (rad/s) and the angular acceleration `alpha_rad_s2`
+ * (rad/s²) measured at the same instant (NaN when missing); returns the rate estimate, rad/s.
+ * NaN when `f` is NULL or not initialized.
+ *
+ * # Safety
+ *
+ * `f` is NULL or points to a `gyroaid_optimal_f32` that is zeroed or was passed to an init function (or is
+ * a bitwise copy of one), not accessed concurrently.
+ */
+float gyroaid_optimal_f32_step(struct gyroaid_optimal_f32 *f, float gyro_rad_s, float alpha_rad_s2);
+
+/**
+ * Runs `n` samples: `out_rad_s[k]` from `gyro_rad_s[k]` and `alpha_rad_s2[k]` (`alpha_rad_s2` NULL: every angular acceleration missing),
+ * exactly as `n` calls of [`gyroaid_optimal_f32_step`]. `out_rad_s` may be one of the inputs (in place).
+ * Returns `GYROAID_OK`, `GYROAID_ERR_NULL` (`f`, or with `n > 0` `gyro_rad_s` or
+ * `out_rad_s`, NULL) or `GYROAID_ERR_NOT_INITIALIZED`; on an error nothing is written.
+ *
+ * # Safety
+ *
+ * As [`gyroaid_optimal_f32_step`]; the arrays hold `n` floats each (`alpha_rad_s2` may be NULL).
+ */
+int gyroaid_optimal_f32_step_slice(struct gyroaid_optimal_f32 *f, const float *gyro_rad_s, const float *alpha_rad_s2, float *out_rad_s, size_t n);
+
+/**
+ * Restarts the estimate at `x0` (rad/s) as the init function did, keeping the configuration.
+ * Returns `GYROAID_OK`, `GYROAID_ERR_NULL`, `GYROAID_ERR_NOT_INITIALIZED` or `GYROAID_ERR_X0`.
+ *
+ * # Safety
+ *
+ * As [`gyroaid_optimal_f32_step`].
+ */
+int gyroaid_optimal_f32_reset(struct gyroaid_optimal_f32 *f, float x0);
+
+/**
+ * The steady gain of the rate on the gyro innovation, `K[0][0]` (1); NaN when `f` is NULL or
+ * not initialized.
+ *
+ * # Safety
+ *
+ * As [`gyroaid_optimal_f32_step`].
+ */
+float gyroaid_optimal_f32_steady_gain(const struct gyroaid_optimal_f32 *f);
+
+/**
+ * The gyro/accelerometer crossover, Hz: the lowest frequency at which the gyro path's gain
+ * falls to 1/√2 (−3 dB); below it the gyro carries the rate, above it the accelerometers.
+ * NaN when the gain stays above 1/√2 up to Nyquist, or `f` is NULL or not initialized. A
+ * search over the frequency response (about a millisecond): call it at init, not per step.
+ *
+ * # Safety
+ *
+ * As [`gyroaid_optimal_f32_step`].
+ */
+float gyroaid_optimal_f32_crossover_hz(const struct gyroaid_optimal_f32 *f);
+
+/**
+ * Initializes a [`gyroaid_optimal_gyro`] from its discrete model (every matrix row-major, SI units, state 0
+ * the rate), the steady Kalman filter of `x_{k+1} = Φ x_k + w_k`, `z_k = H x_k + v_k`:
+ *
+ * * `sample_period_s`: sample period `T`, s;
+ * * `phi`: `Φ`, 3 × 3 doubles;
+ * * `q_process`: `Q = E[w wᵀ]`, 3 × 3 doubles (symmetric, positive semi-definite);
+ * * `h`: `H`, 1 × 3 doubles (row 0 the gyro);
+ * * `r_measurement`: `R = E[v vᵀ]`, 1 × 1 doubles (symmetric positive definite);
+ * * `x0`: the initial rate, rad/s (the filter starts at its steady state for a constant gyro
+ *   `x0`).
+ *
+ * Solves the Riccati equation (a few hundred microseconds, no heap; a few kilobytes of stack).
+ * Returns `GYROAID_OK` (0) or a negative error code naming the parameter
+ * (`GYROAID_ERR_PHI`, `GYROAID_ERR_Q_PROCESS`, `GYROAID_ERR_H`, `GYROAID_ERR_R_MEASUREMENT`,
+ * `GYROAID_ERR_NO_CONVERGENCE` for a model without a stable steady filter).
+ *
+ * # Safety
+ *
+ * `f` is NULL or points to writable, aligned memory for a `gyroaid_optimal_gyro`; each matrix pointer is NULL
+ * or points to as many readable doubles as stated.
+ */
+int gyroaid_optimal_gyro_init(struct gyroaid_optimal_gyro *f, double sample_period_s, const double *phi, const double *q_process, const double *h, const double *r_measurement, double x0);
+
+/**
+ * One step: the gyro rate `gyro_rad_s` (rad/s, NaN when missing); returns the rate
+ * estimate, rad/s. NaN when `f` is NULL or not initialized.
+ *
+ * # Safety
+ *
+ * `f` is NULL or points to a `gyroaid_optimal_gyro` that is zeroed or was passed to an init function (or is
+ * a bitwise copy of one), not accessed concurrently.
+ */
+double gyroaid_optimal_gyro_step(struct gyroaid_optimal_gyro *f, double gyro_rad_s);
+
+/**
+ * Runs `n` samples: `out_rad_s[k]` from `gyro_rad_s[k]`, exactly as `n` calls of
+ * [`gyroaid_optimal_gyro_step`]. `out_rad_s` may be `gyro_rad_s` (in place). Returns `GYROAID_OK`,
+ * `GYROAID_ERR_NULL` (`f`, or with `n > 0` an array, NULL) or `GYROAID_ERR_NOT_INITIALIZED`;
+ * on an error nothing is written.
+ *
+ * # Safety
+ *
+ * As [`gyroaid_optimal_gyro_step`]; the arrays hold `n` doubles each.
+ */
+int gyroaid_optimal_gyro_step_slice(struct gyroaid_optimal_gyro *f, const double *gyro_rad_s, double *out_rad_s, size_t n);
+
+/**
+ * Restarts the estimate at `x0` (rad/s) as the init function did, keeping the configuration.
+ * Returns `GYROAID_OK`, `GYROAID_ERR_NULL`, `GYROAID_ERR_NOT_INITIALIZED` or `GYROAID_ERR_X0`.
+ *
+ * # Safety
+ *
+ * As [`gyroaid_optimal_gyro_step`].
+ */
+int gyroaid_optimal_gyro_reset(struct gyroaid_optimal_gyro *f, double x0);
+
+/**
+ * The steady gain of the rate on the gyro innovation, `K[0][0]` (1); NaN when `f` is NULL or
+ * not initialized.
+ *
+ * # Safety
+ *
+ * As [`gyroaid_optimal_gyro_step`].
+ */
+double gyroaid_optimal_gyro_steady_gain(const struct gyroaid_optimal_gyro *f);
+
+/**
+ * The crossover, Hz: always NaN for the gyro-only filter (nothing to cross over to; kept
+ * so that code written for [`gyroaid_optimal`] compiles against either).
+ *
+ * # Safety
+ *
+ * As [`gyroaid_optimal_gyro_step`].
+ */
+double gyroaid_optimal_gyro_crossover_hz(const struct gyroaid_optimal_gyro *f);
+
+/**
+ * Initializes a [`gyroaid_optimal_gyro_f32`] from its discrete model (every matrix row-major, SI units, state 0
+ * the rate), the steady Kalman filter of `x_{k+1} = Φ x_k + w_k`, `z_k = H x_k + v_k`:
+ *
+ * * `sample_period_s`: sample period `T`, s;
+ * * `phi`: `Φ`, 3 × 3 doubles;
+ * * `q_process`: `Q = E[w wᵀ]`, 3 × 3 doubles (symmetric, positive semi-definite);
+ * * `h`: `H`, 1 × 3 doubles (row 0 the gyro);
+ * * `r_measurement`: `R = E[v vᵀ]`, 1 × 1 doubles (symmetric positive definite);
+ * * `x0`: the initial rate, rad/s (the filter starts at its steady state for a constant gyro
+ *   `x0`).
+ *
+ * Solves the Riccati equation (a few hundred microseconds, no heap; a few kilobytes of stack).
+ * Returns `GYROAID_OK` (0) or a negative error code naming the parameter
+ * (`GYROAID_ERR_PHI`, `GYROAID_ERR_Q_PROCESS`, `GYROAID_ERR_H`, `GYROAID_ERR_R_MEASUREMENT`,
+ * `GYROAID_ERR_NO_CONVERGENCE` for a model without a stable steady filter).
+ *
+ * # Safety
+ *
+ * `f` is NULL or points to writable, aligned memory for a `gyroaid_optimal_gyro_f32`; each matrix pointer is NULL
+ * or points to as many readable doubles as stated.
+ */
+int gyroaid_optimal_gyro_f32_init(struct gyroaid_optimal_gyro_f32 *f, double sample_period_s, const double *phi, const double *q_process, const double *h, const double *r_measurement, float x0);
+
+/**
+ * One step: the gyro rate `gyro_rad_s` (rad/s, NaN when missing); returns the rate
+ * estimate, rad/s. NaN when `f` is NULL or not initialized.
+ *
+ * # Safety
+ *
+ * `f` is NULL or points to a `gyroaid_optimal_gyro_f32` that is zeroed or was passed to an init function (or is
+ * a bitwise copy of one), not accessed concurrently.
+ */
+float gyroaid_optimal_gyro_f32_step(struct gyroaid_optimal_gyro_f32 *f, float gyro_rad_s);
+
+/**
+ * Runs `n` samples: `out_rad_s[k]` from `gyro_rad_s[k]`, exactly as `n` calls of
+ * [`gyroaid_optimal_gyro_f32_step`]. `out_rad_s` may be `gyro_rad_s` (in place). Returns `GYROAID_OK`,
+ * `GYROAID_ERR_NULL` (`f`, or with `n > 0` an array, NULL) or `GYROAID_ERR_NOT_INITIALIZED`;
+ * on an error nothing is written.
+ *
+ * # Safety
+ *
+ * As [`gyroaid_optimal_gyro_f32_step`]; the arrays hold `n` floats each.
+ */
+int gyroaid_optimal_gyro_f32_step_slice(struct gyroaid_optimal_gyro_f32 *f, const float *gyro_rad_s, float *out_rad_s, size_t n);
+
+/**
+ * Restarts the estimate at `x0` (rad/s) as the init function did, keeping the configuration.
+ * Returns `GYROAID_OK`, `GYROAID_ERR_NULL`, `GYROAID_ERR_NOT_INITIALIZED` or `GYROAID_ERR_X0`.
+ *
+ * # Safety
+ *
+ * As [`gyroaid_optimal_gyro_f32_step`].
+ */
+int gyroaid_optimal_gyro_f32_reset(struct gyroaid_optimal_gyro_f32 *f, float x0);
+
+/**
+ * The steady gain of the rate on the gyro innovation, `K[0][0]` (1); NaN when `f` is NULL or
+ * not initialized.
+ *
+ * # Safety
+ *
+ * As [`gyroaid_optimal_gyro_f32_step`].
+ */
+float gyroaid_optimal_gyro_f32_steady_gain(const struct gyroaid_optimal_gyro_f32 *f);
+
+/**
+ * The crossover, Hz: always NaN for the gyro-only filter (nothing to cross over to; kept
+ * so that code written for [`gyroaid_optimal`] compiles against either).
+ *
+ * # Safety
+ *
+ * As [`gyroaid_optimal_gyro_f32_step`].
+ */
+float gyroaid_optimal_gyro_f32_crossover_hz(const struct gyroaid_optimal_gyro_f32 *f);
 
 #ifdef __cplusplus
 }  // extern "C"

@@ -30,7 +30,8 @@ pub const GYROAID_ERR_CUTOFF_HZ: c_int = -8;
 pub const GYROAID_ERR_RATE_HZ: c_int = -9;
 /// The initial rate `x0` is not finite.
 pub const GYROAID_ERR_X0: c_int = -10;
-/// The bias-aware filter's steady-state Riccati solve did not converge.
+/// A steady-state Riccati solve did not converge (the bias-aware filter's, or the optimal
+/// filter's: a model with a mode that is unstable and that the measurements cannot see).
 pub const GYROAID_ERR_NO_CONVERGENCE: c_int = -11;
 /// Another parameter is invalid (not returned by the filters of this version; kept so that a
 /// future parameter without its own code still fails loudly).
@@ -41,9 +42,20 @@ pub const GYROAID_ERR_NOT_INITIALIZED: c_int = -13;
 pub const GYROAID_ERR_CENTRE_HZ: c_int = -14;
 /// The notch's `bandwidth_hz` is not finite, not > 0, or not below the Nyquist frequency.
 pub const GYROAID_ERR_BANDWIDTH_HZ: c_int = -15;
+/// The optimal filter's `phi` (state transition) is NULL, not finite, or not representable in
+/// the filter's float type.
+pub const GYROAID_ERR_PHI: c_int = -16;
+/// The optimal filter's `q_process` (process-noise covariance) is NULL, not finite, or not a
+/// covariance (symmetric with a non-negative diagonal).
+pub const GYROAID_ERR_Q_PROCESS: c_int = -17;
+/// The optimal filter's `h` (measurement matrix) is NULL, not finite, or not representable.
+pub const GYROAID_ERR_H: c_int = -18;
+/// The optimal filter's `r_measurement` (measurement-noise covariance) is NULL, not finite, or
+/// not symmetric positive definite.
+pub const GYROAID_ERR_R_MEASUREMENT: c_int = -19;
 
 /// Every code with its message, in code order; the messages are NUL-terminated.
-const MESSAGES: [(c_int, &core::ffi::CStr); 16] = [
+const MESSAGES: [(c_int, &core::ffi::CStr); 20] = [
     (GYROAID_OK, c"success"),
     (GYROAID_ERR_NULL, c"the filter pointer is NULL"),
     (
@@ -72,7 +84,7 @@ const MESSAGES: [(c_int, &core::ffi::CStr); 16] = [
     (GYROAID_ERR_X0, c"x0 (the initial rate, rad/s) must be finite"),
     (
         GYROAID_ERR_NO_CONVERGENCE,
-        c"the bias-aware filter's steady-state Riccati solve did not converge (check r, q and bias_q_per_step)",
+        c"the steady-state Riccati solve did not converge (bias-aware filter: check r, q and bias_q_per_step; optimal filter: the model has an unstable mode the measurements cannot see)",
     ),
     (GYROAID_ERR_PARAMETER, c"a filter parameter is invalid"),
     (
@@ -86,6 +98,22 @@ const MESSAGES: [(c_int, &core::ffi::CStr); 16] = [
     (
         GYROAID_ERR_BANDWIDTH_HZ,
         c"bandwidth_hz (the notch's -3 dB bandwidth) must be finite, > 0 and below the Nyquist frequency rate_hz / 2",
+    ),
+    (
+        GYROAID_ERR_PHI,
+        c"phi (the optimal filter's state transition, row-major N x N) must be non-NULL, finite and representable in the filter's float type",
+    ),
+    (
+        GYROAID_ERR_Q_PROCESS,
+        c"q_process (the optimal filter's process-noise covariance per sample, row-major N x N) must be non-NULL, finite, symmetric, with a non-negative diagonal",
+    ),
+    (
+        GYROAID_ERR_H,
+        c"h (the optimal filter's measurement matrix, row-major M x N) must be non-NULL, finite and representable in the filter's float type",
+    ),
+    (
+        GYROAID_ERR_R_MEASUREMENT,
+        c"r_measurement (the optimal filter's measurement-noise covariance, row-major M x M) must be non-NULL, finite, symmetric positive definite",
     ),
 ];
 
@@ -119,6 +147,27 @@ pub(crate) fn code(error: Error) -> c_int {
         "centre_hz" => GYROAID_ERR_CENTRE_HZ,
         "bandwidth_hz" => GYROAID_ERR_BANDWIDTH_HZ,
         _ => GYROAID_ERR_PARAMETER,
+    }
+}
+
+/// The code of a core error from the optimal filter's init: its matrices are named `phi`, `q`,
+/// `h`, `r` by the core, `phi`, `q_process`, `h`, `r_measurement` in C.
+pub(crate) fn model_code(error: Error) -> c_int {
+    let parameter = match error {
+        Error::NonFinite { parameter }
+        | Error::NotPositive { parameter, .. }
+        | Error::Negative { parameter, .. }
+        | Error::OutOfRange { parameter, .. }
+        | Error::LengthMismatch { parameter, .. }
+        | Error::NotPositiveDefinite { parameter } => parameter,
+        _ => return code(error),
+    };
+    match parameter {
+        "phi" => GYROAID_ERR_PHI,
+        "q" => GYROAID_ERR_Q_PROCESS,
+        "h" => GYROAID_ERR_H,
+        "r" => GYROAID_ERR_R_MEASUREMENT,
+        _ => code(error),
     }
 }
 
@@ -156,6 +205,10 @@ mod tests {
             (GYROAID_ERR_X0, "x0"),
             (GYROAID_ERR_CENTRE_HZ, "centre_hz"),
             (GYROAID_ERR_BANDWIDTH_HZ, "bandwidth_hz"),
+            (GYROAID_ERR_PHI, "phi ("),
+            (GYROAID_ERR_Q_PROCESS, "q_process"),
+            (GYROAID_ERR_H, "h ("),
+            (GYROAID_ERR_R_MEASUREMENT, "r_measurement"),
         ];
         for (c, name) in named {
             let m = MESSAGES[(-c) as usize].1.to_str().unwrap();

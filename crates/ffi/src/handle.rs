@@ -86,6 +86,20 @@ macro_rules! handle {
 ///
 /// `this` is NULL or points to writable memory for a `H`, aligned as `H`.
 pub(crate) unsafe fn init<H: Handle>(this: *mut H, filter: Result<H::F, Error>, x0: H::T) -> c_int {
+    // SAFETY: the caller's contract is init_with's.
+    unsafe { init_with(this, filter.map_err(code), x0) }
+}
+
+/// [`init`] with the error already a code (for parameters the core's names do not map to).
+///
+/// # Safety
+///
+/// As [`init`].
+pub(crate) unsafe fn init_with<H: Handle>(
+    this: *mut H,
+    filter: Result<H::F, c_int>,
+    x0: H::T,
+) -> c_int {
     if this.is_null() {
         return GYROAID_ERR_NULL;
     }
@@ -93,7 +107,7 @@ pub(crate) unsafe fn init<H: Handle>(this: *mut H, filter: Result<H::F, Error>, 
     unsafe { H::tag(this).write(0) };
     let filter = match filter {
         Ok(f) => f,
-        Err(e) => return code(e),
+        Err(e) => return e,
     };
     if !x0.is_finite() {
         return GYROAID_ERR_X0;
@@ -172,4 +186,73 @@ pub(crate) unsafe fn reset<H: Handle>(this: *mut H, x0: H::T) -> c_int {
 pub(crate) unsafe fn state<H: Handle>(this: *const H) -> Option<StateOf<H>> {
     // SAFETY: the caller's contract is slot's; the slot is only read.
     unsafe { slot(this.cast_mut()) }.map(|s| s.state.clone())
+}
+
+/// The filter configuration in `*this`; `None` when NULL or not initialized.
+///
+/// # Safety
+///
+/// As [`slot`] (read-only access).
+pub(crate) unsafe fn filter<'a, H: Handle>(this: *const H) -> Option<&'a H::F> {
+    // SAFETY: the caller's contract is slot's; the slot is only read.
+    unsafe { slot::<H>(this.cast_mut()) }.map(|s| &s.filter)
+}
+
+/// Runs `n` samples through the filter in `*this`: `out[k]` from `gyro[k]` and `alpha[k]`
+/// (`alpha` NULL: every angular acceleration missing). Each sample is read before its output is
+/// written, so `out` may be `gyro` or `alpha` (filtering in place). Returns `GYROAID_OK`,
+/// `GYROAID_ERR_NULL` (`this`, or with `n > 0` `gyro` or `out`, NULL) or
+/// `GYROAID_ERR_NOT_INITIALIZED`; on an error nothing is written.
+///
+/// # Safety
+///
+/// As [`slot`]; `gyro` and `out` (and `alpha` unless NULL) point to `n` readable (`out`:
+/// writable) values of `H::T`.
+pub(crate) unsafe fn step_slice<H: Handle>(
+    this: *mut H,
+    gyro: *const H::T,
+    alpha: *const H::T,
+    out: *mut H::T,
+    n: usize,
+) -> c_int {
+    if this.is_null() || (n > 0 && (gyro.is_null() || out.is_null())) {
+        return GYROAID_ERR_NULL;
+    }
+    // SAFETY: the caller's contract is slot's.
+    let Some(s) = (unsafe { slot(this) }) else {
+        return GYROAID_ERR_NOT_INITIALIZED;
+    };
+    // A local copy stays in registers across the loop (as the core's step_slice does).
+    let mut state = s.state.clone();
+    for k in 0..n {
+        // SAFETY: `k < n` and the pointers hold `n` values (the caller's contract); raw reads
+        // and writes, no references, so `out` may alias an input.
+        unsafe {
+            let z = gyro.add(k).read();
+            let a = if alpha.is_null() {
+                H::T::nan()
+            } else {
+                alpha.add(k).read()
+            };
+            out.add(k).write(s.filter.step(&mut state, z, a));
+        }
+    }
+    s.state = state;
+    GYROAID_OK
+}
+
+/// A `R × C` array read from `p` (row-major `R · C` doubles); `None` when `p` is NULL.
+///
+/// # Safety
+///
+/// `p` is NULL or points to `R · C` readable doubles.
+pub(crate) unsafe fn matrix<const R: usize, const C: usize>(
+    p: *const f64,
+) -> Option<[[f64; C]; R]> {
+    if p.is_null() {
+        return None;
+    }
+    // SAFETY: `[[f64; C]; R]` is `R · C` doubles without padding; `p` points to as many (the
+    // caller's contract); an unaligned read asks nothing of the caller's alignment.
+    Some(unsafe { p.cast::<[[f64; C]; R]>().read_unaligned() })
 }

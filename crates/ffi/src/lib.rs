@@ -14,6 +14,7 @@
 //! | module | what |
 //! | --- | --- |
 //! | [`filters`] | the exported structs and functions, one set per filter and float type |
+//! | [`optimal`] | the optimal (model) filter from host-designed matrices, 4-state and gyro-only |
 //! | [`error`] | the error codes and [`gyroaid_error_message`](error::gyroaid_error_message) |
 //! | [`handle`] | the caller-owned storage behind the structs (all the unsafe code) |
 #![cfg_attr(not(feature = "std"), no_std)]
@@ -22,9 +23,11 @@ pub mod error;
 pub mod filters;
 #[doc(hidden)]
 pub mod handle;
+pub mod optimal;
 
 pub use error::*;
 pub use filters::*;
+pub use optimal::*;
 
 /// Without std (a microcontroller build) the library brings its own panic handler. Nothing in
 /// it panics: parameters are validated and the steps do arithmetic only.
@@ -63,6 +66,22 @@ mod tests {
             ("gyroaid_notch_f32", gyroaid_notch_f32::check_size()),
             ("gyroaid_pt1", gyroaid_pt1::check_size()),
             ("gyroaid_pt1_f32", gyroaid_pt1_f32::check_size()),
+            (
+                "gyroaid_optimal",
+                crate::optimal::gyroaid_optimal::check_size(),
+            ),
+            (
+                "gyroaid_optimal_f32",
+                crate::optimal::gyroaid_optimal_f32::check_size(),
+            ),
+            (
+                "gyroaid_optimal_gyro",
+                crate::optimal::gyroaid_optimal_gyro::check_size(),
+            ),
+            (
+                "gyroaid_optimal_gyro_f32",
+                crate::optimal::gyroaid_optimal_gyro_f32::check_size(),
+            ),
         ];
         for (name, (bytes, _)) in all {
             println!("\"{name}\": {},", bytes.div_ceil(8));

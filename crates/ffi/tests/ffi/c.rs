@@ -6,12 +6,17 @@
 use std::path::Path;
 use std::process::Command;
 
-use gyroaid_core::RateFilter;
+use gyroaid_analysis::optimal::filter::core_model;
+use gyroaid_analysis::optimal::model::AxisSensors;
+use gyroaid_analysis::optimal::{ModelFilter, MotionPrior, Objective, Scenario};
+use gyroaid_analysis::platform::Platform;
 use gyroaid_core::bias::{BiasAwareConfig, BiasAwareKalman};
 use gyroaid_core::butterworth;
 use gyroaid_core::kalman::{RateKalman, RateKalmanConfig, SteadyStateRate};
+use gyroaid_core::model_kalman::{DiscreteModel, ModelKalman};
 use gyroaid_core::notch;
 use gyroaid_core::pt1::Pt1;
+use gyroaid_core::{Axis, RateFilter};
 
 use crate::{NATIVE_LIBS, crate_dir, static_lib};
 
@@ -60,6 +65,30 @@ fn run<F: RateFilter<T>, T: gyroaid_core::Real>(f: &F, gyro: &[f64], alpha: &[f6
         .collect()
 }
 
+/// The optimal filter's models of the default platform's x axis, as a host designs them: the
+/// gyro-and-accelerometer filter for the rate objective, and the gyro-only one.
+fn models() -> (DiscreteModel<4, 2>, DiscreteModel<3, 1>) {
+    let p = Platform::paper_default();
+    let sc = Scenario::new(&p, Axis::X).unwrap();
+    let both = ModelFilter::for_objective(&sc, Objective::Rate, None).unwrap();
+    let gyro = AxisSensors::from_platform(&p, Axis::X, false).unwrap();
+    let gyro = ModelFilter::design(&gyro, MotionPrior::default(), 1.0).unwrap();
+    (
+        core_model::<4, 2>(&both.discrete).unwrap(),
+        core_model::<3, 1>(&gyro.discrete).unwrap(),
+    )
+}
+
+/// `T` and the matrices, row-major, in the order filters.c reads them.
+fn model_bytes<const N: usize, const M: usize>(m: &DiscreteModel<N, M>) -> Vec<u8> {
+    let values = std::iter::once(m.sample_period_s)
+        .chain(m.phi.as_flattened().iter().copied())
+        .chain(m.q.as_flattened().iter().copied())
+        .chain(m.h.as_flattened().iter().copied())
+        .chain(m.r.as_flattened().iter().copied());
+    values.flat_map(f64::to_le_bytes).collect()
+}
+
 fn same(a: f64, b: f64) -> bool {
     a.to_bits() == b.to_bits() || (a.is_nan() && b.is_nan())
 }
@@ -98,6 +127,9 @@ fn c_program_gives_the_rust_results_bit_for_bit() {
     for v in gyro.iter().chain(&alpha) {
         bytes.extend_from_slice(&v.to_le_bytes());
     }
+    let (m4, m3) = models();
+    bytes.extend(model_bytes(&m4));
+    bytes.extend(model_bytes(&m3));
     let (in_path, out_path) = (dir.path().join("in.bin"), dir.path().join("out.bin"));
     std::fs::write(&in_path, bytes).unwrap();
     let out = Command::new(&exe)
@@ -123,6 +155,10 @@ fn c_program_gives_the_rust_results_bit_for_bit() {
     };
     let b64 = BiasAwareKalman::<f64>::new(bias).unwrap();
     let b32 = BiasAwareKalman::<f32>::new(bias).unwrap();
+    let o64 = ModelKalman::<f64, 4, 2>::new(&m4).unwrap();
+    let o32 = ModelKalman::<f32, 4, 2>::new(&m4).unwrap();
+    let g64 = ModelKalman::<f64, 3, 1>::new(&m3).unwrap();
+    let g32 = ModelKalman::<f32, 3, 1>::new(&m3).unwrap();
     let runs: Vec<(&str, Vec<f64>)> = vec![
         (
             "kalman",
@@ -191,6 +227,12 @@ fn c_program_gives_the_rust_results_bit_for_bit() {
                 &alpha,
             ),
         ),
+        ("optimal", run(&o64, &gyro, &alpha)),
+        ("optimal_f32", run(&o32, &gyro, &alpha)),
+        ("optimal_gyro", run(&g64, &gyro, &alpha)),
+        // The block forms: exactly the per-sample steps.
+        ("optimal step_slice", run(&o64, &gyro, &alpha)),
+        ("optimal_gyro_f32 step_slice", run(&g32, &gyro, &alpha)),
     ];
     // The bias estimates after the run.
     let bias_end = |f: &dyn Fn() -> f64| f();
@@ -210,7 +252,7 @@ fn c_program_gives_the_rust_results_bit_for_bit() {
     });
     assert_eq!(
         got.len(),
-        runs.len() * n + 2 + n,
+        runs.len() * n + 2 + n + 5,
         "outputs written by filters.c"
     );
     let mut failures = Vec::new();
@@ -233,6 +275,29 @@ fn c_program_gives_the_rust_results_bit_for_bit() {
     if let Some(k) = (0..n).find(|&k| !same(tail[2 + k], runs[0].1[k])) {
         failures.push(format!("kalman after reset [{k}]"));
     }
+    let getters = [
+        ("optimal gain", o64.steady_gain().unwrap()),
+        ("optimal crossover", o64.crossover_hz().unwrap()),
+        ("optimal_f32 gain", f64::from(o32.steady_gain().unwrap())),
+        (
+            "optimal_f32 crossover",
+            f64::from(o32.crossover_hz().unwrap()),
+        ),
+        ("optimal_gyro gain", g64.steady_gain().unwrap()),
+    ];
+    for (i, (name, rust)) in getters.into_iter().enumerate() {
+        let c = tail[2 + n + i];
+        if !same(c, rust) {
+            failures.push(format!("{name}: C {c:e}, Rust {rust:e}"));
+        }
+    }
+    // The gyro/accelerometer crossover of the default platform lies in the audio-free band a
+    // stabilization loop cares about (docs/optimal-filter.md): a sanity check of the getter.
+    let crossover = tail[2 + n + 1];
+    assert!(
+        (1.0..400.0).contains(&crossover),
+        "optimal crossover {crossover} Hz"
+    );
     assert!(
         b64_end.abs() > 0.01,
         "the bias filter found the 0.05 rad/s² bias: {b64_end}"
