@@ -10,6 +10,7 @@
 //! | --- | --- |
 //! | [`noise`] | `allan`, `welch`, `ieee952`, `noise_levels`, and the `Allan` result |
 //! | [`filters`] | the filters over arrays (`kalman`, `butterworth`, `notch`, …) and per-sample `Filter` objects |
+//! | [`optimal`] | the optimal filter and smoother designed for a platform (`optimal`, `Optimal`, `smoother`, `Smoother`) |
 //! | [`logs`] | `read_log`: PX4 ULog and blackbox logs as numpy columns with units |
 //! | [`sim`] | `Platform` (the platform file) and `simulate` |
 //! | [`args`] | the shared argument handling: arrays in and out, names of kinds and windows |
@@ -20,6 +21,7 @@ pub mod args;
 pub mod filters;
 pub mod logs;
 pub mod noise;
+pub mod optimal;
 pub mod sim;
 
 /// The extension module.
@@ -30,5 +32,6 @@ fn gyroaid(m: &Bound<'_, PyModule>) -> PyResult<()> {
     filters::register(m)?;
     logs::register(m)?;
     sim::register(m)?;
+    optimal::register(m)?;
     Ok(())
 }

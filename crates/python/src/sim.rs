@@ -16,6 +16,13 @@ pub struct Platform {
     inner: PlatformModel,
 }
 
+impl Platform {
+    /// The validated platform.
+    pub(crate) fn model(&self) -> &PlatformModel {
+        &self.inner
+    }
+}
+
 #[pymethods]
 impl Platform {
     /// Reads and validates a platform file (TOML, docs/platform-file.md).

@@ -182,8 +182,14 @@ def test_inputs_other_than_contiguous_float64(signals):
     np.testing.assert_array_equal(strided, copied)
     as_list = gyroaid.pt1(list(gyro[:100]), 40.0, RATE_HZ)
     np.testing.assert_array_equal(as_list, gyroaid.pt1(gyro[:100], 40.0, RATE_HZ))
+    # A float32 array selects the float32 filter (test_f32.py); dtype= overrides.
     as_f32 = gyroaid.pt1(gyro[:100].astype(np.float32), 40.0, RATE_HZ)
-    assert as_f32.dtype == np.float64
+    assert as_f32.dtype == np.float32
+    widened = gyroaid.pt1(gyro[:100].astype(np.float32), 40.0, RATE_HZ, dtype="float64")
+    assert widened.dtype == np.float64
+    np.testing.assert_array_equal(
+        widened, gyroaid.pt1(gyro[:100].astype(np.float32).astype(np.float64), 40.0, RATE_HZ)
+    )
 
 
 def test_simulate_default_platform_truth_and_noise():
