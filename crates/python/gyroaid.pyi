@@ -3,6 +3,11 @@
 Units are SI: rates in rad/s, angular accelerations in rad/s^2, times in s, frequencies in Hz.
 Every function takes any array-like of floats (contiguous float64 arrays are read in place) and
 returns numpy arrays. Bad input raises ValueError with a message naming the parameter.
+
+The filters compute in float64 or float32 (`dtype`): by default in the float type of the gyro
+input (a float32 numpy array selects the float32 filter, anything else float64), or as
+`dtype="float32"` / `np.float32` / `"float64"` say; the result has that dtype. The float32
+filters are the C library's `_f32` filters, bit for bit (each input rounded to float32 first).
 """
 
 import os
@@ -15,6 +20,11 @@ __version__: str
 
 ArrayLike = npt.ArrayLike
 Array = npt.NDArray[np.float64]
+FloatArray = Union[npt.NDArray[np.float64], npt.NDArray[np.float32]]
+"""float64, or float32 for a float32 filter."""
+Dtype = Union[str, type, np.dtype]
+"""None (follow the gyro input), "float64", "float32", np.float32, np.dtype("float32")."""
+Objective = Literal["rate", "noise", "los"]
 AllanKind = Literal["adev", "oadev", "mdev", "hdev", "ohdev"]
 Taus = Union[str, Sequence[float]]
 
@@ -139,12 +149,18 @@ class Filter:
     steady_gain: Optional[float]
     """Steady-state gain K of the Kalman filters (None for the low-passes)."""
     crossover_hz: Optional[float]
-    """Complementary-filter crossover -ln(1 - K) * rate_hz / (2 pi), Hz (None for low-passes)."""
+    """Complementary-filter crossover -ln(1 - K) * rate_hz / (2 pi), Hz (None for low-passes);
+    for Optimal the frequency where the gyro path's gain falls to 1/sqrt(2) (None gyro-only)."""
+    dtype: Literal["float64", "float32"]
+    """The float type the filter computes in."""
+    lag_samples: int
+    """Samples between an input and the estimate returned for it (0; L for a Smoother)."""
     def step(self, gyro_rad_s: float, alpha_rad_s2: float = ...) -> float:
         """One sample: gyro rate (rad/s) and angular acceleration (rad/s^2; NaN when missing,
         ignored by the low-passes). Returns the rate estimate, rad/s."""
-    def run(self, gyro_rad_s: ArrayLike, alpha_rad_s2: Optional[ArrayLike] = None) -> Array:
-        """A block of samples, continuing from the current state; estimates in rad/s."""
+    def run(self, gyro_rad_s: ArrayLike, alpha_rad_s2: Optional[ArrayLike] = None) -> FloatArray:
+        """A block of samples, continuing from the current state; estimates in rad/s, in the
+        filter's dtype."""
     def reset(self, x0: float) -> None:
         """Restart at the rate x0 (rad/s), as if it had been constant forever."""
 
@@ -153,7 +169,9 @@ class Kalman(Filter):
     reading: r is the variance of one gyro sample's noise, (rad/s)^2; q the variance of the
     measured angular acceleration's noise, (rad/s^2)^2 (P- = P + q / rate_hz^2). Starts at x0
     (rad/s) with the steady-state covariance."""
-    def __init__(self, rate_hz: float, r: float, q: float, x0: float = 0.0) -> None: ...
+    def __init__(
+        self, rate_hz: float, r: float, q: float, x0: float = 0.0, dtype: Optional[Dtype] = None
+    ) -> None: ...
 
 class SteadyKalman(Filter):
     """The Kalman filter at its converged gain K: x = (1 - K)(x + alpha / rate_hz) + K z.
@@ -165,24 +183,40 @@ class SteadyKalman(Filter):
         q: Optional[float] = None,
         x0: float = 0.0,
         gain: Optional[float] = None,
+        dtype: Optional[Dtype] = None,
     ) -> None: ...
 
 class BiasKalman(Filter):
     """The bias-aware two-state filter [rate, acceleration bias]; bias_q_per_step is the
     random-walk variance of the bias per step, (rad/s^2)^2."""
     def __init__(
-        self, rate_hz: float, r: float, q: float, bias_q_per_step: float, x0: float = 0.0
+        self,
+        rate_hz: float,
+        r: float,
+        q: float,
+        bias_q_per_step: float,
+        x0: float = 0.0,
+        dtype: Optional[Dtype] = None,
     ) -> None: ...
 
 class Butterworth(Filter):
     """A Butterworth low-pass of order 1-8 (scipy.signal.butter's sections), -3 dB at
     cutoff_hz. Starts at x0 as if the input had been x0 forever (sosfilt_zi * x0)."""
-    def __init__(self, order: int, cutoff_hz: float, rate_hz: float, x0: float = 0.0) -> None: ...
+    def __init__(
+        self,
+        order: int,
+        cutoff_hz: float,
+        rate_hz: float,
+        x0: float = 0.0,
+        dtype: Optional[Dtype] = None,
+    ) -> None: ...
 
 class Pt1(Filter):
     """The PT1 low-pass of flight controllers: y += k (x - y), k = w / (w + 1),
     w = 2 pi cutoff_hz / rate_hz (Betaflight's gain)."""
-    def __init__(self, cutoff_hz: float, rate_hz: float, x0: float = 0.0) -> None: ...
+    def __init__(
+        self, cutoff_hz: float, rate_hz: float, x0: float = 0.0, dtype: Optional[Dtype] = None
+    ) -> None: ...
 
 class Notch(Filter):
     """A biquad notch at centre_hz with -3 dB bandwidth bandwidth_hz (the distance between the
@@ -191,7 +225,83 @@ class Notch(Filter):
     frequencies must lie in (0, rate_hz / 2). Starts at x0 as if the input had been x0 forever
     (lfilter_zi * x0)."""
     def __init__(
-        self, centre_hz: float, bandwidth_hz: float, rate_hz: float, x0: float = 0.0
+        self,
+        centre_hz: float,
+        bandwidth_hz: float,
+        rate_hz: float,
+        x0: float = 0.0,
+        dtype: Optional[Dtype] = None,
+    ) -> None: ...
+
+class Optimal(Filter):
+    """The optimal (model) filter of one axis of a platform (docs/optimal-filter.md): the
+    steady-state Kalman filter of a model whose state carries the rate (state 0, rad/s), the
+    angular acceleration and the sensors' bandwidth states, designed by gyroaid's analysis for
+    an objective: "rate" (least rate error for the motion prior of jerk density
+    jerk_density_rad_s3_rt_hz, rad/s^3/sqrt(Hz)), "noise" (lowest static noise that still
+    tracks the 15 Hz test sine) or "los" (least line-of-sight jitter of the stabilization
+    loop). platform: the sensors (default Platform.default()); rate_hz: the sample rate of the
+    data (default the platform's; the same sensors discretized at this rate); axis: "x", "y" or
+    "z"; gyro_only: the model without accelerometers (step then ignores alpha). Starts at the
+    steady state of a constant gyro x0 (rad/s) and zero acceleration.
+
+    The model and steady filter are attributes (numpy, SI, row-major), and c_source() prints
+    them for the C library's gyroaid_optimal_init (docs/c-api.md)."""
+    def __init__(
+        self,
+        platform: Optional[Platform] = None,
+        rate_hz: Optional[float] = None,
+        objective: Objective = "rate",
+        axis: str = "x",
+        gyro_only: bool = False,
+        jerk_density_rad_s3_rt_hz: Optional[float] = None,
+        x0: float = 0.0,
+        dtype: Optional[Dtype] = None,
+    ) -> None: ...
+    sample_period_s: float
+    """T, s."""
+    phi: npt.NDArray[np.float64]
+    """Phi, the state transition over one sample (states x states): x_k+1 = Phi x_k + w_k."""
+    q: npt.NDArray[np.float64]
+    """Q = E[w w^T], the process-noise covariance per sample (states x states), SI."""
+    h: npt.NDArray[np.float64]
+    """H (measurements x states): z = H x + v, row 0 the gyro (rad/s), row 1 the angular
+    acceleration (rad/s^2)."""
+    r: npt.NDArray[np.float64]
+    """R = E[v v^T] (measurements x measurements): (rad/s)^2, (rad/s^2)^2."""
+    gain: npt.NDArray[np.float64]
+    """K, the steady gain (states x measurements): x_k = A x_k-1 + K z_k."""
+    p_prior: npt.NDArray[np.float64]
+    """The steady a-priori covariance P, root of the discrete Riccati equation."""
+    closed_loop: npt.NDArray[np.float64]
+    """A = (I - K H) Phi."""
+    labels: list[str]
+    """A name per state: "rate", "accel", "gyro0", "accel0.0", ..."""
+    objective: Objective
+    model_rate_std_rad_s: float
+    """The rate error's standard deviation the model expects, rad/s."""
+    accel_noise_scale: float
+    """Factor on the accelerometer noise density the design assumed (1 but for "los")."""
+    def c_source(self, name: str = "gyroaid_model") -> str:
+        """C source of the model for gyroaid_optimal_init / gyroaid_optimal_gyro_init:
+        static const double NAME_t_s, NAME_phi[], NAME_q[], NAME_h[], NAME_r[] (row-major,
+        every number printed to round-trip exactly)."""
+
+class Smoother(Filter):
+    """The fixed-lag smoother of the same model (Anderson & Moore 7.3): at each step it returns
+    the rate of the sample lag_ms ago (rounded to whole samples, lag_samples), estimated from
+    every sample up to now; lag 0 is the Optimal filter. Computes in float64. The stream's
+    first lag_samples outputs are estimates of the rate before the start (x0)."""
+    def __init__(
+        self,
+        lag_ms: float,
+        platform: Optional[Platform] = None,
+        rate_hz: Optional[float] = None,
+        objective: Objective = "rate",
+        axis: str = "x",
+        gyro_only: bool = False,
+        jerk_density_rad_s3_rt_hz: Optional[float] = None,
+        x0: float = 0.0,
     ) -> None: ...
 
 def kalman(
@@ -201,10 +311,11 @@ def kalman(
     r: float,
     q: float,
     x0: Optional[float] = None,
-) -> Array:
+    dtype: Optional[Dtype] = None,
+) -> FloatArray:
     """The Kalman filter (see Kalman) over arrays of the gyro rate (rad/s) and the angular
     acceleration (rad/s^2, NaN where missing); returns the rate estimate, rad/s. x0 defaults
-    to the first finite gyro sample."""
+    to the first finite gyro sample; dtype as in the module docs."""
 
 def steady_kalman(
     gyro_rad_s: ArrayLike,
@@ -214,7 +325,8 @@ def steady_kalman(
     q: Optional[float] = None,
     x0: Optional[float] = None,
     gain: Optional[float] = None,
-) -> Array:
+    dtype: Optional[Dtype] = None,
+) -> FloatArray:
     """The steady-state filter (see SteadyKalman) over arrays; rad/s."""
 
 def bias_kalman(
@@ -225,17 +337,29 @@ def bias_kalman(
     q: float,
     bias_q_per_step: float,
     x0: Optional[float] = None,
-) -> Array:
+    dtype: Optional[Dtype] = None,
+) -> FloatArray:
     """The bias-aware filter (see BiasKalman) over arrays; rad/s."""
 
 def butterworth(
-    x: ArrayLike, order: int, cutoff_hz: float, rate_hz: float, x0: Optional[float] = None
-) -> Array:
+    x: ArrayLike,
+    order: int,
+    cutoff_hz: float,
+    rate_hz: float,
+    x0: Optional[float] = None,
+    dtype: Optional[Dtype] = None,
+) -> FloatArray:
     """A Butterworth low-pass over an array (scipy's sosfilt with zi = sosfilt_zi * x0); a
     sample that is not finite gives NaN and leaves the filter as it was. x0 defaults to the
     first finite sample."""
 
-def pt1(x: ArrayLike, cutoff_hz: float, rate_hz: float, x0: Optional[float] = None) -> Array:
+def pt1(
+    x: ArrayLike,
+    cutoff_hz: float,
+    rate_hz: float,
+    x0: Optional[float] = None,
+    dtype: Optional[Dtype] = None,
+) -> FloatArray:
     """The PT1 low-pass over an array (see Pt1)."""
 
 def notch(
@@ -244,11 +368,43 @@ def notch(
     bandwidth_hz: float,
     rate_hz: float,
     x0: Optional[float] = None,
-) -> Array:
+    dtype: Optional[Dtype] = None,
+) -> FloatArray:
     """The notch (see Notch) over an array, in the units of x: scipy's lfilter of
     iirnotch(centre_hz, centre_hz / bandwidth_hz, fs=rate_hz) with zi = lfilter_zi * x0; a
     sample that is not finite gives NaN and leaves the filter as it was. x0 defaults to the
     first finite sample."""
+
+def optimal(
+    gyro_rad_s: ArrayLike,
+    alpha_rad_s2: Optional[ArrayLike] = None,
+    rate_hz: Optional[float] = None,
+    platform: Optional[Platform] = None,
+    objective: Objective = "rate",
+    axis: str = "x",
+    jerk_density_rad_s3_rt_hz: Optional[float] = None,
+    x0: Optional[float] = None,
+    dtype: Optional[Dtype] = None,
+) -> FloatArray:
+    """The optimal filter (see Optimal) over arrays of the gyro rate (rad/s) and the angular
+    acceleration (rad/s^2, NaN where missing; None: the gyro-only model), sampled at rate_hz
+    (default the platform's); returns the rate estimate, rad/s. Starts at the steady state of
+    a constant gyro x0 (default the first finite gyro sample) and zero acceleration."""
+
+def smoother(
+    gyro_rad_s: ArrayLike,
+    alpha_rad_s2: Optional[ArrayLike] = None,
+    rate_hz: Optional[float] = None,
+    platform: Optional[Platform] = None,
+    objective: Objective = "rate",
+    lag_ms: float = 10.0,
+    axis: str = "x",
+    jerk_density_rad_s3_rt_hz: Optional[float] = None,
+) -> Array:
+    """The fixed-lag smoother (see Smoother) over a record: out[j] is the rate at sample j
+    (rad/s) from every sample up to j + L, L = lag_ms in samples (fewer at the end of the
+    record, down to the filter for the last sample). Starts at the steady state of the first
+    finite samples. float64."""
 
 class LogTable(TypedDict):
     source: str

@@ -142,8 +142,9 @@ fn c_source(d: &ModelFilter, name: &str) -> PyResult<String> {
     };
     let mut s = format!(
         "/* gyroaid optimal filter: axis {axis}, objective {obj}, {n} states ({labels}), {k} \
-         measurements, {rate} Hz. For {c_type}_init(&f, {name}_t_s, {name}_phi, {name}_q, \
-         {name}_h, {name}_r, x0). */\n",
+         measurement{plural}, {rate} Hz. For {c_type}_init(&f, {name}_t_s, {name}_phi, \
+         {name}_q, {name}_h, {name}_r, x0). */\n",
+        plural = if k == 1 { "" } else { "s" },
         axis = d.axis.name(),
         obj = d.objective.name(),
         labels = m.labels.join(", "),
