@@ -118,16 +118,29 @@ const MESSAGES: [(c_int, &core::ffi::CStr); 20] = [
 ];
 
 /// The code of a core error: the parameter it names.
-pub(crate) fn code(error: Error) -> c_int {
-    let parameter = match error {
+/// The parameter a core error names, when it names one.
+fn parameter(error: &Error) -> Option<&'static str> {
+    match *error {
         Error::NonFinite { parameter }
         | Error::NotPositive { parameter, .. }
         | Error::Negative { parameter, .. }
         | Error::OutOfRange { parameter, .. }
         | Error::LengthMismatch { parameter, .. }
-        | Error::NotPositiveDefinite { parameter } => parameter,
+        | Error::NotPositiveDefinite { parameter } => Some(parameter),
+        _ => None,
+    }
+}
+
+pub(crate) fn code(error: Error) -> c_int {
+    let parameter = match error {
         Error::CutoffAboveNyquist { .. } => "cutoff_hz",
         Error::NoConvergence { .. } => return GYROAID_ERR_NO_CONVERGENCE,
+        Error::NonFinite { .. }
+        | Error::NotPositive { .. }
+        | Error::Negative { .. }
+        | Error::OutOfRange { .. }
+        | Error::LengthMismatch { .. }
+        | Error::NotPositiveDefinite { .. } => parameter(&error).unwrap_or(""),
         // Accelerometer-array errors: not reachable from the filters exported here.
         Error::ZeroSensitiveAxis { .. }
         | Error::UnresolvableAxis { .. }
@@ -153,20 +166,11 @@ pub(crate) fn code(error: Error) -> c_int {
 /// The code of a core error from the optimal filter's init: its matrices are named `phi`, `q`,
 /// `h`, `r` by the core, `phi`, `q_process`, `h`, `r_measurement` in C.
 pub(crate) fn model_code(error: Error) -> c_int {
-    let parameter = match error {
-        Error::NonFinite { parameter }
-        | Error::NotPositive { parameter, .. }
-        | Error::Negative { parameter, .. }
-        | Error::OutOfRange { parameter, .. }
-        | Error::LengthMismatch { parameter, .. }
-        | Error::NotPositiveDefinite { parameter } => parameter,
-        _ => return code(error),
-    };
-    match parameter {
-        "phi" => GYROAID_ERR_PHI,
-        "q" => GYROAID_ERR_Q_PROCESS,
-        "h" => GYROAID_ERR_H,
-        "r" => GYROAID_ERR_R_MEASUREMENT,
+    match parameter(&error) {
+        Some("phi") => GYROAID_ERR_PHI,
+        Some("q") => GYROAID_ERR_Q_PROCESS,
+        Some("h") => GYROAID_ERR_H,
+        Some("r") => GYROAID_ERR_R_MEASUREMENT,
         _ => code(error),
     }
 }

@@ -103,17 +103,6 @@ pub unsafe extern "C" fn gyroaid_kalman_reset(f: *mut gyroaid_kalman, x0: f64) -
     unsafe { handle::reset(f, x0) }
 }
 
-impl gyroaid_kalman {
-    /// The slot, for the Rust tests.
-    #[cfg(test)]
-    pub(crate) fn check_size() -> (usize, usize) {
-        (
-            core::mem::size_of::<crate::handle::SlotOf<Self>>(),
-            GYROAID_KALMAN_WORDS,
-        )
-    }
-}
-
 /// Words (`uint64_t`) of storage in a [`gyroaid_kalman_f32`]; its size is `8 * (GYROAID_KALMAN_F32_WORDS + 1)` bytes.
 pub const GYROAID_KALMAN_F32_WORDS: usize = 10;
 
@@ -197,17 +186,6 @@ pub unsafe extern "C" fn gyroaid_kalman_f32_step(
 pub unsafe extern "C" fn gyroaid_kalman_f32_reset(f: *mut gyroaid_kalman_f32, x0: f32) -> c_int {
     // SAFETY: the caller's contract is handle::reset's.
     unsafe { handle::reset(f, x0) }
-}
-
-impl gyroaid_kalman_f32 {
-    /// The slot, for the Rust tests.
-    #[cfg(test)]
-    pub(crate) fn check_size() -> (usize, usize) {
-        (
-            core::mem::size_of::<crate::handle::SlotOf<Self>>(),
-            GYROAID_KALMAN_F32_WORDS,
-        )
-    }
 }
 
 /// Words (`uint64_t`) of storage in a [`gyroaid_steady_kalman`]; its size is `8 * (GYROAID_STEADY_KALMAN_WORDS + 1)` bytes.
@@ -320,17 +298,6 @@ pub unsafe extern "C" fn gyroaid_steady_kalman_reset(
     unsafe { handle::reset(f, x0) }
 }
 
-impl gyroaid_steady_kalman {
-    /// The slot, for the Rust tests.
-    #[cfg(test)]
-    pub(crate) fn check_size() -> (usize, usize) {
-        (
-            core::mem::size_of::<crate::handle::SlotOf<Self>>(),
-            GYROAID_STEADY_KALMAN_WORDS,
-        )
-    }
-}
-
 /// Words (`uint64_t`) of storage in a [`gyroaid_steady_kalman_f32`]; its size is `8 * (GYROAID_STEADY_KALMAN_F32_WORDS + 1)` bytes.
 pub const GYROAID_STEADY_KALMAN_F32_WORDS: usize = 3;
 
@@ -441,17 +408,6 @@ pub unsafe extern "C" fn gyroaid_steady_kalman_f32_reset(
     unsafe { handle::reset(f, x0) }
 }
 
-impl gyroaid_steady_kalman_f32 {
-    /// The slot, for the Rust tests.
-    #[cfg(test)]
-    pub(crate) fn check_size() -> (usize, usize) {
-        (
-            core::mem::size_of::<crate::handle::SlotOf<Self>>(),
-            GYROAID_STEADY_KALMAN_F32_WORDS,
-        )
-    }
-}
-
 /// Words (`uint64_t`) of storage in a [`gyroaid_bias_kalman`]; its size is `8 * (GYROAID_BIAS_KALMAN_WORDS + 1)` bytes.
 pub const GYROAID_BIAS_KALMAN_WORDS: usize = 20;
 
@@ -552,17 +508,6 @@ pub unsafe extern "C" fn gyroaid_bias_kalman_reset(f: *mut gyroaid_bias_kalman, 
 pub unsafe extern "C" fn gyroaid_bias_kalman_bias_rad_s2(f: *const gyroaid_bias_kalman) -> f64 {
     // SAFETY: the caller's contract is handle::state's.
     unsafe { handle::state(f) }.map_or(f64::NAN, |s| s.bias)
-}
-
-impl gyroaid_bias_kalman {
-    /// The slot, for the Rust tests.
-    #[cfg(test)]
-    pub(crate) fn check_size() -> (usize, usize) {
-        (
-            core::mem::size_of::<crate::handle::SlotOf<Self>>(),
-            GYROAID_BIAS_KALMAN_WORDS,
-        )
-    }
 }
 
 /// Words (`uint64_t`) of storage in a [`gyroaid_bias_kalman_f32`]; its size is `8 * (GYROAID_BIAS_KALMAN_F32_WORDS + 1)` bytes.
@@ -672,17 +617,6 @@ pub unsafe extern "C" fn gyroaid_bias_kalman_f32_bias_rad_s2(
     unsafe { handle::state(f) }.map_or(f32::NAN, |s| s.bias)
 }
 
-impl gyroaid_bias_kalman_f32 {
-    /// The slot, for the Rust tests.
-    #[cfg(test)]
-    pub(crate) fn check_size() -> (usize, usize) {
-        (
-            core::mem::size_of::<crate::handle::SlotOf<Self>>(),
-            GYROAID_BIAS_KALMAN_F32_WORDS,
-        )
-    }
-}
-
 /// Words (`uint64_t`) of storage in a [`gyroaid_butterworth`]; its size is `8 * (GYROAID_BUTTERWORTH_WORDS + 1)` bytes.
 pub const GYROAID_BUTTERWORTH_WORDS: usize = 38;
 
@@ -764,17 +698,6 @@ pub unsafe extern "C" fn gyroaid_butterworth_step(
 pub unsafe extern "C" fn gyroaid_butterworth_reset(f: *mut gyroaid_butterworth, x0: f64) -> c_int {
     // SAFETY: the caller's contract is handle::reset's.
     unsafe { handle::reset(f, x0) }
-}
-
-impl gyroaid_butterworth {
-    /// The slot, for the Rust tests.
-    #[cfg(test)]
-    pub(crate) fn check_size() -> (usize, usize) {
-        (
-            core::mem::size_of::<crate::handle::SlotOf<Self>>(),
-            GYROAID_BUTTERWORTH_WORDS,
-        )
-    }
 }
 
 /// Words (`uint64_t`) of storage in a [`gyroaid_butterworth_f32`]; its size is `8 * (GYROAID_BUTTERWORTH_F32_WORDS + 1)` bytes.
@@ -863,17 +786,6 @@ pub unsafe extern "C" fn gyroaid_butterworth_f32_reset(
     unsafe { handle::reset(f, x0) }
 }
 
-impl gyroaid_butterworth_f32 {
-    /// The slot, for the Rust tests.
-    #[cfg(test)]
-    pub(crate) fn check_size() -> (usize, usize) {
-        (
-            core::mem::size_of::<crate::handle::SlotOf<Self>>(),
-            GYROAID_BUTTERWORTH_F32_WORDS,
-        )
-    }
-}
-
 /// Words (`uint64_t`) of storage in a [`gyroaid_notch`]; its size is `8 * (GYROAID_NOTCH_WORDS + 1)` bytes.
 pub const GYROAID_NOTCH_WORDS: usize = 38;
 
@@ -941,17 +853,6 @@ pub unsafe extern "C" fn gyroaid_notch_step(f: *mut gyroaid_notch, gyro_rad_s: f
 pub unsafe extern "C" fn gyroaid_notch_reset(f: *mut gyroaid_notch, x0: f64) -> c_int {
     // SAFETY: the caller's contract is handle::reset's.
     unsafe { handle::reset(f, x0) }
-}
-
-impl gyroaid_notch {
-    /// The slot, for the Rust tests.
-    #[cfg(test)]
-    pub(crate) fn check_size() -> (usize, usize) {
-        (
-            core::mem::size_of::<crate::handle::SlotOf<Self>>(),
-            GYROAID_NOTCH_WORDS,
-        )
-    }
 }
 
 /// Words (`uint64_t`) of storage in a [`gyroaid_notch_f32`]; its size is `8 * (GYROAID_NOTCH_F32_WORDS + 1)` bytes.
@@ -1023,17 +924,6 @@ pub unsafe extern "C" fn gyroaid_notch_f32_reset(f: *mut gyroaid_notch_f32, x0: 
     unsafe { handle::reset(f, x0) }
 }
 
-impl gyroaid_notch_f32 {
-    /// The slot, for the Rust tests.
-    #[cfg(test)]
-    pub(crate) fn check_size() -> (usize, usize) {
-        (
-            core::mem::size_of::<crate::handle::SlotOf<Self>>(),
-            GYROAID_NOTCH_F32_WORDS,
-        )
-    }
-}
-
 /// Words (`uint64_t`) of storage in a [`gyroaid_pt1`]; its size is `8 * (GYROAID_PT1_WORDS + 1)` bytes.
 pub const GYROAID_PT1_WORDS: usize = 3;
 
@@ -1100,17 +990,6 @@ pub unsafe extern "C" fn gyroaid_pt1_reset(f: *mut gyroaid_pt1, x0: f64) -> c_in
     unsafe { handle::reset(f, x0) }
 }
 
-impl gyroaid_pt1 {
-    /// The slot, for the Rust tests.
-    #[cfg(test)]
-    pub(crate) fn check_size() -> (usize, usize) {
-        (
-            core::mem::size_of::<crate::handle::SlotOf<Self>>(),
-            GYROAID_PT1_WORDS,
-        )
-    }
-}
-
 /// Words (`uint64_t`) of storage in a [`gyroaid_pt1_f32`]; its size is `8 * (GYROAID_PT1_F32_WORDS + 1)` bytes.
 pub const GYROAID_PT1_F32_WORDS: usize = 2;
 
@@ -1175,15 +1054,4 @@ pub unsafe extern "C" fn gyroaid_pt1_f32_step(f: *mut gyroaid_pt1_f32, gyro_rad_
 pub unsafe extern "C" fn gyroaid_pt1_f32_reset(f: *mut gyroaid_pt1_f32, x0: f32) -> c_int {
     // SAFETY: the caller's contract is handle::reset's.
     unsafe { handle::reset(f, x0) }
-}
-
-impl gyroaid_pt1_f32 {
-    /// The slot, for the Rust tests.
-    #[cfg(test)]
-    pub(crate) fn check_size() -> (usize, usize) {
-        (
-            core::mem::size_of::<crate::handle::SlotOf<Self>>(),
-            GYROAID_PT1_F32_WORDS,
-        )
-    }
 }

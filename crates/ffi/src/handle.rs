@@ -51,8 +51,11 @@ pub(crate) unsafe trait Handle {
     fn words(this: *mut Self) -> *mut SlotOf<Self>;
 }
 
-/// Implements [`Handle`] for a C struct with fields `tag`, `reserved`, `words` and checks at
-/// compile time that the words hold the filter and its state.
+/// Implements [`Handle`] for a C struct with fields `tag`, `reserved`, `words`, checks at
+/// compile time that the words hold the filter and its state, and gives the struct the
+/// `check_size` the tests print. Every struct's Rust-side items come from here; the exported
+/// functions and the struct itself are written out, because cbindgen reads the source as
+/// written and does not expand macros.
 #[macro_export]
 #[doc(hidden)]
 macro_rules! handle {
@@ -76,6 +79,13 @@ macro_rules! handle {
             assert!(core::mem::size_of::<S>() <= 8 * $words);
             assert!(core::mem::align_of::<S>() <= core::mem::align_of::<u64>());
         };
+        impl $c {
+            /// The slot's size in bytes and the words it has, for the Rust tests.
+            #[cfg(test)]
+            pub(crate) fn check_size() -> (usize, usize) {
+                (core::mem::size_of::<$crate::handle::SlotOf<Self>>(), $words)
+            }
+        }
     };
 }
 

@@ -195,17 +195,6 @@ pub unsafe extern "C" fn gyroaid_optimal_crossover_hz(f: *const gyroaid_optimal)
         .unwrap_or(f64::NAN)
 }
 
-impl gyroaid_optimal {
-    /// The slot, for the Rust tests.
-    #[cfg(test)]
-    pub(crate) fn check_size() -> (usize, usize) {
-        (
-            core::mem::size_of::<crate::handle::SlotOf<Self>>(),
-            GYROAID_OPTIMAL_WORDS,
-        )
-    }
-}
-
 /// Words (`uint64_t`) of storage in a [`gyroaid_optimal_f32`]; its size is `8 * (GYROAID_OPTIMAL_F32_WORDS + 1)` bytes.
 pub const GYROAID_OPTIMAL_F32_WORDS: usize = 178;
 
@@ -352,17 +341,6 @@ pub unsafe extern "C" fn gyroaid_optimal_f32_crossover_hz(f: *const gyroaid_opti
         .unwrap_or(f32::NAN)
 }
 
-impl gyroaid_optimal_f32 {
-    /// The slot, for the Rust tests.
-    #[cfg(test)]
-    pub(crate) fn check_size() -> (usize, usize) {
-        (
-            core::mem::size_of::<crate::handle::SlotOf<Self>>(),
-            GYROAID_OPTIMAL_F32_WORDS,
-        )
-    }
-}
-
 /// Words (`uint64_t`) of storage in a [`gyroaid_optimal_gyro`]; its size is `8 * (GYROAID_OPTIMAL_GYRO_WORDS + 1)` bytes.
 pub const GYROAID_OPTIMAL_GYRO_WORDS: usize = 109;
 
@@ -503,17 +481,6 @@ pub unsafe extern "C" fn gyroaid_optimal_gyro_crossover_hz(f: *const gyroaid_opt
     unsafe { handle::filter(f) }
         .and_then(|k| k.crossover_hz())
         .unwrap_or(f64::NAN)
-}
-
-impl gyroaid_optimal_gyro {
-    /// The slot, for the Rust tests.
-    #[cfg(test)]
-    pub(crate) fn check_size() -> (usize, usize) {
-        (
-            core::mem::size_of::<crate::handle::SlotOf<Self>>(),
-            GYROAID_OPTIMAL_GYRO_WORDS,
-        )
-    }
 }
 
 /// Words (`uint64_t`) of storage in a [`gyroaid_optimal_gyro_f32`]; its size is `8 * (GYROAID_OPTIMAL_GYRO_F32_WORDS + 1)` bytes.
@@ -660,15 +627,4 @@ pub unsafe extern "C" fn gyroaid_optimal_gyro_f32_crossover_hz(
     unsafe { handle::filter(f) }
         .and_then(|k| k.crossover_hz())
         .unwrap_or(f32::NAN)
-}
-
-impl gyroaid_optimal_gyro_f32 {
-    /// The slot, for the Rust tests.
-    #[cfg(test)]
-    pub(crate) fn check_size() -> (usize, usize) {
-        (
-            core::mem::size_of::<crate::handle::SlotOf<Self>>(),
-            GYROAID_OPTIMAL_GYRO_F32_WORDS,
-        )
-    }
 }
