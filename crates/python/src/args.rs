@@ -2,12 +2,27 @@
 
 use std::borrow::Cow;
 
-use numpy::{AllowTypeChange, PyArray1, PyArrayLike1, PyUntypedArrayMethods};
+use numpy::{
+    AllowTypeChange, PyArray1, PyArrayDescrMethods, PyArrayLike1, PyUntypedArray,
+    PyUntypedArrayMethods,
+};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 
 /// A 1-D array of `f64` from any array-like (converted by numpy when it is not one already).
 pub type Floats<'py> = PyArrayLike1<'py, f64, AllowTypeChange>;
+
+/// [`Floats`] from `obj`, a numpy array of another dtype (float32, int) converted by numpy's
+/// `astype` in one pass: rust-numpy's own conversion of such an array goes through a Python
+/// float per element (about a microsecond each).
+pub fn floats<'py>(obj: &Bound<'py, PyAny>) -> PyResult<Floats<'py>> {
+    if let Ok(a) = obj.cast::<PyUntypedArray>() {
+        if !a.dtype().is_equiv_to(&numpy::dtype::<f64>(obj.py())) {
+            return obj.call_method1("astype", ("float64",))?.extract();
+        }
+    }
+    obj.extract()
+}
 
 /// The samples of `a`: borrowed when contiguous, copied once otherwise (a strided view).
 pub fn samples<'a>(a: &'a Floats<'_>) -> Cow<'a, [f64]> {

@@ -13,7 +13,7 @@ use numpy::{PyArray1, PyArrayDescrMethods, PyUntypedArray, PyUntypedArrayMethods
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 
-use crate::args::{Floats, array, choice, rate, samples, value_error};
+use crate::args::{Floats, array, choice, floats, rate, samples, value_error};
 
 /// The float type a filter computes in.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -206,10 +206,12 @@ impl Filter {
     fn run(
         &mut self,
         py: Python<'_>,
-        gyro_rad_s: Floats<'_>,
-        alpha_rad_s2: Option<Floats<'_>>,
+        gyro_rad_s: &Bound<'_, PyAny>,
+        alpha_rad_s2: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<Py<PyAny>> {
-        let out = run(py, self.inner.as_mut(), &gyro_rad_s, alpha_rad_s2.as_ref())?;
+        let gyro = floats(gyro_rad_s)?;
+        let alpha = alpha_rad_s2.map(floats).transpose()?;
+        let out = run(py, self.inner.as_mut(), &gyro, alpha.as_ref())?;
         Ok(output(py, self.inner.as_ref(), out))
     }
 
@@ -490,8 +492,8 @@ impl<'py> Inputs<'py> {
         dtype: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<Self> {
         let dtype = resolve_dtype(dtype, Some(gyro))?;
-        let gyro: Floats<'py> = gyro.extract()?;
-        let alpha = alpha.map(|a| a.extract()).transpose()?;
+        let gyro = floats(gyro)?;
+        let alpha = alpha.map(floats).transpose()?;
         let x0 = x0.unwrap_or_else(|| first(&gyro));
         Ok(Self {
             gyro,
