@@ -7,8 +7,8 @@
 
 use serde::{Deserialize, Serialize};
 
-/// Which filter runs on the gyro. Spelled `kalman`, `bias-aware`, `butterworth`, `pt1`, `none`
-/// in platform files and JSON.
+/// Which filter runs on the gyro. Spelled `kalman`, `bias-aware`, `optimal`, `smoother`,
+/// `butterworth`, `pt1`, `none` in platform files and JSON.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum FilterKind {
@@ -17,6 +17,11 @@ pub enum FilterKind {
     Kalman,
     /// The two-state filter `[ω, b_α]` that removes an accelerometer bias.
     BiasAware,
+    /// The sensor-aware model filter ([`crate::optimal`]): designed from the platform's sensor
+    /// models for an objective; on the gyro alone when there are no accelerometers.
+    Optimal,
+    /// The fixed-lag smoother of the model filter's model (offline, for logs).
+    Smoother,
     /// A Butterworth low-pass on the gyro alone.
     Butterworth,
     /// A first-order (PT1) low-pass on the gyro alone.
@@ -27,9 +32,11 @@ pub enum FilterKind {
 
 impl FilterKind {
     /// Every kind, in the order of the docs.
-    pub const ALL: [FilterKind; 5] = [
+    pub const ALL: [FilterKind; 7] = [
         FilterKind::Kalman,
         FilterKind::BiasAware,
+        FilterKind::Optimal,
+        FilterKind::Smoother,
         FilterKind::Butterworth,
         FilterKind::Pt1,
         FilterKind::None,
@@ -40,15 +47,24 @@ impl FilterKind {
         match self {
             FilterKind::Kalman => "kalman",
             FilterKind::BiasAware => "bias-aware",
+            FilterKind::Optimal => "optimal",
+            FilterKind::Smoother => "smoother",
             FilterKind::Butterworth => "butterworth",
             FilterKind::Pt1 => "pt1",
             FilterKind::None => "none",
         }
     }
 
-    /// Whether the filter reads the angular acceleration from the accelerometers.
+    /// Whether the filter needs the angular acceleration from the accelerometers (the model
+    /// filters use it when the platform has accelerometers and run on the gyro alone otherwise:
+    /// [`is_model`](Self::is_model)).
     pub const fn uses_acceleration(self) -> bool {
         matches!(self, FilterKind::Kalman | FilterKind::BiasAware)
+    }
+
+    /// Whether the filter is designed from the sensor models ([`crate::optimal`]).
+    pub const fn is_model(self) -> bool {
+        matches!(self, FilterKind::Optimal | FilterKind::Smoother)
     }
 
     /// Whether the filter is a low-pass on the gyro alone, designed by an order and a cutoff.

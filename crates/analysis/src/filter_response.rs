@@ -14,6 +14,9 @@ use gyroaid_core::units::DEG_PER_RAD;
 use num_complex::Complex64;
 use serde::Serialize;
 
+use crate::log_filter::FilterSettingsUsed;
+use crate::optimal::metrics::Estimator;
+use crate::optimal::model::AxisSensors;
 use crate::platform::Response as SensorResponse;
 use crate::rate_filter::{AxisFilter, RateFilterError, RateFilterSpec};
 
@@ -70,11 +73,17 @@ pub struct FilterResponse {
     pub spec: String,
     /// A label for tables and legends.
     pub label: String,
-    /// The filter's parameters (SI).
-    pub parameters: RateFilterSpec,
+    /// The filter's parameters (SI; absent for the model filters, whose design is in
+    /// `settings`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub parameters: Option<RateFilterSpec>,
+    /// A model filter's settings (objective, states, gains, lag).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub settings: Option<FilterSettingsUsed>,
     /// Steady-state gain K of a Kalman filter (`[k_rate, k_bias]` for the bias-aware one).
     pub steady_gain: Option<[f64; 2]>,
-    /// The Kalman filter's crossover `−ln(1 − K)·fs/(2π)`, Hz.
+    /// The Kalman filter's crossover `−ln(1 − K)·fs/(2π)`, Hz; a model filter's: where its
+    /// gyro path falls to −3 dB.
     pub crossover_hz: Option<f64>,
     /// Where R and Q came from.
     pub noise_source: Option<String>,
@@ -207,7 +216,8 @@ pub fn responses(
         out.push(FilterResponse {
             spec: f.spec.clone(),
             label: parameters.label(),
-            parameters,
+            parameters: Some(parameters),
+            settings: None,
             steady_gain,
             crossover_hz: filter.crossover_hz(),
             noise_source: f.noise_source.clone().filter(|_| kalman),
@@ -262,4 +272,91 @@ fn total(
     let ha = a.h * Complex64::new(0.0, TAU * f) * as_;
     let h = hg + ha;
     (h, phase_g + (h / hg).arg())
+}
+
+/// A model filter (or its smoother) to evaluate: the estimator, the sensors it was designed
+/// for, and its settings.
+#[derive(Debug, Clone)]
+pub struct ModelResponseFilter {
+    /// The spec as the caller names it (`optimal:rate`, `smoother:40`).
+    pub spec: String,
+    /// Label for tables and legends.
+    pub label: String,
+    /// The estimator (its lag, for a smoother, is removed from every path).
+    pub estimator: Estimator,
+    /// The sensors of its design: the total path runs through them.
+    pub sensors: AxisSensors,
+    /// Its settings.
+    pub settings: FilterSettingsUsed,
+    /// Its gyro-path −3 dB crossover, Hz (none on the gyro alone).
+    pub crossover_hz: Option<f64>,
+}
+
+/// The responses of a model filter at every frequency: the gyro path, the acceleration path
+/// (`× jω`, ideal accelerometers, as for the Kalman filters) when it fuses one, and always the
+/// total from the true rate through the sensors of its design, `G_g H_g + G_a jω H_α`. A
+/// smoother's lag is removed (its output is aligned with its input), so its delays are what is
+/// left after the alignment. Phases are principal values per point, continuous for the model
+/// filters at these frequencies (their gyro path never lags by half a turn); the group delay
+/// is the central difference of the phase over ±10⁻⁵ f.
+pub fn model_response(f: &ModelResponseFilter, freqs_hz: &[f64]) -> FilterResponse {
+    let fs = f.sensors.sample_rate_hz;
+    let lag_s = f.estimator.lag_samples() as f64 / fs;
+    let aligned = |freq: f64| {
+        let (g, a) = f.estimator.paths(freq);
+        let w = Complex64::from_polar(1.0, TAU * freq * lag_s);
+        (g * w, a * w)
+    };
+    let point = |freq: f64, h: &dyn Fn(f64) -> Complex64| {
+        let v = h(freq);
+        let df = freq * 1e-5;
+        let (lo, hi) = (h(freq - df), h(freq + df));
+        let group_delay_s = -((hi / lo).arg()) / (TAU * 2.0 * df);
+        ResponsePoint::new(freq, v, v.arg(), group_delay_s)
+    };
+    let gyro = |freq: f64| aligned(freq).0;
+    let accel = |freq: f64| aligned(freq).1 * Complex64::new(0.0, TAU * freq);
+    let total = |freq: f64| {
+        let (g, a) = aligned(freq);
+        g * f.sensors.gyro_response_at(freq)
+            + a * Complex64::new(0.0, TAU * freq) * f.sensors.accel_response_at(freq)
+    };
+    let mut paths = vec![PathResponse {
+        path: "gyro",
+        description: "gyro rate → output".into(),
+        points: freqs_hz.iter().map(|&q| point(q, &gyro)).collect(),
+    }];
+    if f.sensors.has_accel() {
+        paths.push(PathResponse {
+            path: "acceleration",
+            description: "angular acceleration → output, as its part of the response to a rate sine (× jω, ideal accelerometers)".into(),
+            points: freqs_hz
+                .iter()
+                .map(|&q| {
+                    let mut pt = point(q, &accel);
+                    pt.accel_gain_s = Some(aligned(q).1.norm());
+                    pt
+                })
+                .collect(),
+        });
+    }
+    paths.push(PathResponse {
+        path: "total",
+        description: "true rate → output through the sensor models of the filter's design (the platform's bandwidths)".into(),
+        points: freqs_hz.iter().map(|&q| point(q, &total)).collect(),
+    });
+    FilterResponse {
+        spec: f.spec.clone(),
+        label: f.label.clone(),
+        parameters: None,
+        settings: Some(f.settings.clone()),
+        steady_gain: f
+            .settings
+            .rate_gains
+            .as_ref()
+            .map(|g| [g[0], g.get(1).copied().unwrap_or(0.0)]),
+        crossover_hz: f.crossover_hz,
+        noise_source: Some("the platform's sensor models (noise densities, bandwidths)".into()),
+        paths,
+    }
 }

@@ -17,7 +17,8 @@
 //! | `notch:CENTRE_HZ:BANDWIDTH_HZ` | notch, −3 dB bandwidth, i.e. scipy's `iirnotch(centre, Q = centre/bandwidth, fs)` |
 //! | `kalman` | the paper's Kalman filter, `R` and `Q` from the platform |
 //! | `bias-aware` | the two-state filter that removes an accelerometer bias |
-//! | `optimal` | reserved for the best estimator the sensors allow (not available yet) |
+//! | `optimal[:OBJECTIVE]` | the sensor-aware model filter, objective `rate` (default), `noise` or `los` |
+//! | `smoother[:LAG_MS]` | the fixed-lag smoother of the same model (offline), lag in ms (default 40) |
 //! | `raw` (`none`) | the gyro as it is |
 //!
 //! Stages run left to right. The chain separator is `+`, not `,`: commas separate the items of
@@ -35,6 +36,7 @@ use gyroaid_core::pt1::Pt1;
 use gyroaid_core::{RateFilter, Response, butterworth, notch};
 
 use crate::filter_kind::FilterKind;
+use crate::optimal::Objective;
 
 /// One stage of a [`FilterSpec`] (module docs for the spellings). Frequencies in Hz.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -72,8 +74,16 @@ pub enum Stage {
     Kalman,
     /// The bias-aware Kalman filter.
     BiasAware,
-    /// The optimal estimator (reserved).
-    Optimal,
+    /// The sensor-aware model filter ([`crate::optimal`]).
+    Optimal {
+        /// What it is tuned for; `None`: the caller's default (`rate`).
+        objective: Option<Objective>,
+    },
+    /// The fixed-lag smoother of the model filter's model.
+    Smoother {
+        /// Lag, ms; `None`: the caller's default ([`DEFAULT_SMOOTHER_LAG_MS`]).
+        lag_ms: Option<f64>,
+    },
     /// No filter.
     Raw,
 }
@@ -87,15 +97,23 @@ impl Stage {
             Stage::Kalman => FilterKind::Kalman,
             Stage::BiasAware => FilterKind::BiasAware,
             Stage::Raw => FilterKind::None,
-            Stage::Pt2 { .. } | Stage::Pt3 { .. } | Stage::Notch { .. } | Stage::Optimal => {
+            Stage::Optimal { .. } => FilterKind::Optimal,
+            Stage::Smoother { .. } => FilterKind::Smoother,
+            Stage::Pt2 { .. } | Stage::Pt3 { .. } | Stage::Notch { .. } => {
                 return None;
             }
         })
     }
 
-    /// Whether the stage reads the angular acceleration (and so needs the accelerometers).
+    /// Whether the stage needs the angular acceleration (and so the accelerometers; the model
+    /// filters use them when there are some and run on the gyro alone otherwise).
     pub fn uses_acceleration(&self) -> bool {
-        matches!(self, Stage::Kalman | Stage::BiasAware | Stage::Optimal)
+        matches!(self, Stage::Kalman | Stage::BiasAware)
+    }
+
+    /// Whether the stage is a model filter ([`Stage::Optimal`], [`Stage::Smoother`]).
+    pub fn is_model(&self) -> bool {
+        matches!(self, Stage::Optimal { .. } | Stage::Smoother { .. })
     }
 
     /// The stage in words, with units (`"notch at 220 Hz, −3 dB bandwidth 40 Hz"`).
@@ -113,7 +131,14 @@ impl Stage {
             } => format!("notch at {centre_hz} Hz, −3 dB bandwidth {bandwidth_hz} Hz"),
             Stage::Kalman => "Kalman filter (R, Q from the platform)".into(),
             Stage::BiasAware => "bias-aware Kalman filter (R, Q from the platform)".into(),
-            Stage::Optimal => "optimal estimator".into(),
+            Stage::Optimal { objective } => format!(
+                "sensor-aware model filter, objective {}",
+                objective.unwrap_or_default().name()
+            ),
+            Stage::Smoother { lag_ms } => format!(
+                "fixed-lag smoother of the model, lag {} ms",
+                lag_ms.unwrap_or(DEFAULT_SMOOTHER_LAG_MS)
+            ),
             Stage::Raw => "raw gyro".into(),
         }
     }
@@ -132,7 +157,12 @@ impl fmt::Display for Stage {
             } => write!(f, "notch:{centre_hz}:{bandwidth_hz}"),
             Stage::Kalman => f.write_str("kalman"),
             Stage::BiasAware => f.write_str("bias-aware"),
-            Stage::Optimal => f.write_str("optimal"),
+            Stage::Optimal { objective: None } => f.write_str("optimal"),
+            Stage::Optimal {
+                objective: Some(o),
+            } => write!(f, "optimal:{}", o.name()),
+            Stage::Smoother { lag_ms: None } => f.write_str("smoother"),
+            Stage::Smoother { lag_ms: Some(l) } => write!(f, "smoother:{l}"),
             Stage::Raw => f.write_str("raw"),
         }
     }
@@ -213,13 +243,23 @@ pub enum FilterSpecError {
 }
 
 const HINT: &str = "filters are butterworth:ORDER:CUTOFF_HZ, pt1:CUTOFF_HZ, pt2:CUTOFF_HZ, \
-                    pt3:CUTOFF_HZ, notch:CENTRE_HZ:BANDWIDTH_HZ, kalman, bias-aware, optimal, raw, \
-                    chained with +";
+                    pt3:CUTOFF_HZ, notch:CENTRE_HZ:BANDWIDTH_HZ, kalman, bias-aware, \
+                    optimal[:rate|noise|los], smoother[:LAG_MS], raw, chained with +";
+
+/// The smoother's lag when neither the spec nor the caller gives one, ms.
+pub const DEFAULT_SMOOTHER_LAG_MS: f64 = 40.0;
 
 impl FilterSpec {
     /// A spec of the given stages (at least one).
     pub fn new(stages: Vec<Stage>) -> Option<Self> {
         (!stages.is_empty()).then_some(Self { stages })
+    }
+
+    /// A spec of one stage.
+    pub fn single(stage: Stage) -> Self {
+        Self {
+            stages: vec![stage],
+        }
     }
 
     /// The stages, first applied first.
@@ -240,8 +280,9 @@ impl FilterSpec {
 
     /// Builds the chain of gyro-only stages for `sample_rate_hz`. The Kalman stages need the
     /// accelerometers and the platform's noise (they are built through
-    /// [`rate_filter`](crate::rate_filter)); `optimal` is not available yet; a frequency at or
-    /// above Nyquist is refused with the core's message, which names the parameter.
+    /// [`rate_filter`](crate::rate_filter)) and the model filters the platform's sensor models
+    /// ([`log_filter`](crate::log_filter)); a frequency at or above Nyquist is refused with the
+    /// core's message, which names the parameter.
     pub fn build_gyro(&self, sample_rate_hz: f64) -> Result<GyroChain, FilterSpecError> {
         let mut stages = Vec::with_capacity(self.stages.len());
         for stage in &self.stages {
@@ -277,8 +318,12 @@ impl FilterSpec {
                             .into(),
                     ));
                 }
-                Stage::Optimal => {
-                    return Err(refuse("the optimal estimator is not available yet".into()));
+                Stage::Optimal { .. } | Stage::Smoother { .. } => {
+                    return Err(refuse(
+                        "is designed from the platform's sensor models; it is not a gyro-only \
+                         stage and runs alone, not in a chain"
+                            .into(),
+                    ));
                 }
             });
         }
@@ -406,7 +451,35 @@ fn parse_stage(spec: &str, index: usize, stage: &str) -> Result<Stage, FilterSpe
             "kalman without values (R and Q come from the platform)",
         ),
         "bias-aware" | "bias_aware" => bare(Stage::BiasAware, "bias-aware without values"),
-        "optimal" => bare(Stage::Optimal, "optimal without values"),
+        "optimal" => match args {
+            [] => Ok(Stage::Optimal { objective: None }),
+            [o] => Ok(Stage::Optimal {
+                objective: Some(
+                    o.parse()
+                        .map_err(|_| bad("objective", o, "is not one of rate, noise, los"))?,
+                ),
+            }),
+            _ => Err(arity("optimal or optimal:OBJECTIVE (rate, noise or los)")),
+        },
+        "smoother" => match args {
+            [] => Ok(Stage::Smoother { lag_ms: None }),
+            [l] => {
+                let digits = l
+                    .len()
+                    .checked_sub(2)
+                    .filter(|&n| l.is_char_boundary(n) && l[n..].eq_ignore_ascii_case("ms"))
+                    .map_or(*l, |n| l[..n].trim_end());
+                let lag_ms = digits
+                    .parse::<f64>()
+                    .ok()
+                    .filter(|v| v.is_finite() && *v >= 0.0)
+                    .ok_or_else(|| bad("lag_ms", l, "is not a number of ms ≥ 0"))?;
+                Ok(Stage::Smoother {
+                    lag_ms: Some(lag_ms),
+                })
+            }
+            _ => Err(arity("smoother or smoother:LAG_MS (e.g. smoother:40)")),
+        },
         "raw" | "none" => bare(Stage::Raw, "raw without values"),
         _ => Err(FilterSpecError::UnknownFilter {
             spec: spec.into(),

@@ -21,7 +21,12 @@ use gyroaid_core::Axis;
 use gyroaid_core::units::{DEG_PER_RAD, RAD_PER_DEG};
 use serde::Serialize;
 
+use crate::filter_spec::{DEFAULT_SMOOTHER_LAG_MS, FilterSpec, FilterSpecError, GyroChain, Stage};
 use crate::levels;
+use crate::optimal::filter::ModelFilter;
+use crate::optimal::metrics::Estimator;
+use crate::optimal::smoother::FixedLagSmoother;
+use crate::optimal::{OptimalError, Objective};
 use crate::platform::{FilterKind, NoiseSource, Platform};
 use crate::progress::NoProgress;
 use crate::psd::{self, WelchConfig};
@@ -168,6 +173,20 @@ pub enum LogFilterError {
         /// What the filter said.
         source: RateFilterError,
     },
+    /// A gyro-only chain does not build (a stage at or above Nyquist, a Kalman stage in a
+    /// chain).
+    #[error(transparent)]
+    Spec(FilterSpecError),
+    /// The model filter of an axis cannot be designed or run.
+    #[error("axis {axis}: the {what}: {source}")]
+    Model {
+        /// The axis.
+        axis: Axis,
+        /// `model filter` or `smoother`.
+        what: &'static str,
+        /// What the design said.
+        source: OptimalError,
+    },
 }
 
 /// What to filter and how.
@@ -175,8 +194,16 @@ pub enum LogFilterError {
 pub struct LogFilterInput<'a> {
     /// The platform, at the log's sample rate (its specs give `R`, `Q` and the static test).
     pub platform: &'a Platform,
-    /// The filter (the platform's `[filter]` table gives its other settings).
-    pub kind: FilterKind,
+    /// The filter: one stage of a kind (a low-pass stage's order and cutoff replace the
+    /// platform's `[filter]` settings, which give the rest), or a chain of gyro-only stages.
+    /// [`platform_spec`] spells the platform's own filter.
+    pub filter: FilterSpec,
+    /// The motion prior of the model filters' `rate` objective and the start of their searches:
+    /// the jerk density, rad/s³/√Hz (`None`: the default of [`crate::optimal::model`]).
+    pub jerk_density_rad_s3_rt_hz: Option<f64>,
+    /// Whether a low-pass stage's order and cutoff are the platform's `[filter]` table's (the
+    /// summary says where they came from).
+    pub low_pass_from_platform: bool,
     /// The gyro of every platform axis.
     pub gyros: &'a [GyroRecord<'a>],
     /// The angular acceleration (the Kalman filters).
@@ -198,6 +225,8 @@ pub struct AxisFiltered {
     pub output_column: String,
     /// The filter on this axis, in words.
     pub filter: String,
+    /// Its settings, each with its unit, as run (the cutoff actually used, the objective, …).
+    pub settings: FilterSettingsUsed,
     /// `R`, (°/s)² (physical reading only).
     pub r_deg2_s2: Option<f64>,
     /// `Q`, (°/s²)² (physical reading only).
@@ -264,11 +293,63 @@ pub struct AxisSpectrum {
 /// Records per axis: (axis, values).
 pub type AxisRecords = Vec<(Axis, Vec<f64>)>;
 
+/// The settings a filter ran with on one axis (fields that do not apply are absent).
+#[derive(Debug, Clone, Default, PartialEq, Serialize)]
+pub struct FilterSettingsUsed {
+    /// The filter as `--filter` spells it, with every value (`butterworth:2:25`,
+    /// `optimal:rate`, `smoother:40`).
+    pub spec: String,
+    /// Order of a Butterworth low-pass.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub order: Option<usize>,
+    /// Cutoff of a low-pass, Hz.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub cutoff_hz: Option<f64>,
+    /// Where a low-pass's order and cutoff came from (`--filter`, the platform file, the
+    /// default).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub cutoff_source: Option<String>,
+    /// The model filter's objective (`rate`, `noise`, `los`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub objective: Option<String>,
+    /// States of the model filter.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub states: Option<usize>,
+    /// Its measurements: 2 (gyro and angular acceleration) or 1 (the gyro alone).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub measurements: Option<usize>,
+    /// Jerk density of its motion prior, °/s³/√Hz.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub jerk_density_deg_s3_rt_hz: Option<f64>,
+    /// Factor on the accelerometer noise its design assumed (the `los` objective raises it).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub accel_noise_scale: Option<f64>,
+    /// The rate row of its steady gain: per measurement, gyro first.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub rate_gains: Option<Vec<f64>>,
+    /// Multiply-adds per sample of its step.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub multiply_adds_per_sample: Option<usize>,
+    /// The rate error its own model expects, °/s (posterior standard deviation).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub model_rate_std_deg_s: Option<f64>,
+    /// The smoother's lag, ms (and samples).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub lag_ms: Option<f64>,
+    /// The smoother's lag, samples.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub lag_samples: Option<usize>,
+}
+
 /// A filtered log.
 #[derive(Debug, Clone)]
 pub struct FilteredLog {
-    /// The filter.
-    pub kind: FilterKind,
+    /// The filter as run (canonical spelling, every value filled in).
+    pub spec: String,
+    /// The stem of the output columns (`kalman`, `optimal`, `pt1_notch`): `rate_<stem>_<axis>`.
+    pub stem: String,
+    /// The family of a one-stage filter (`None` for a chain of gyro-only stages).
+    pub kind: Option<FilterKind>,
     /// Where `R` and `Q` came from (the Kalman filters).
     pub noise: Option<NoiseOrigin>,
     /// Where the angular acceleration came from (the Kalman filters).
@@ -292,13 +373,7 @@ pub struct FilteredLog {
 /// The filter kind's name in columns and results (`kalman`, `bias-aware`, `butterworth`,
 /// `pt1`, `none`).
 pub fn kind_name(kind: FilterKind) -> &'static str {
-    match kind {
-        FilterKind::Kalman => "kalman",
-        FilterKind::BiasAware => "bias-aware",
-        FilterKind::Butterworth => "butterworth",
-        FilterKind::Pt1 => "pt1",
-        FilterKind::None => "none",
-    }
+    kind.name()
 }
 
 /// Whether the filter fuses angular acceleration.
@@ -307,14 +382,60 @@ pub fn needs_acceleration(kind: FilterKind) -> bool {
 }
 
 /// The name of the output record of `kind` on `axis`: `rate_kalman_x`, `rate_bias_aware_x`,
-/// `rate_butterworth_x`, `rate_pt1_x`, `rate_raw_x`.
+/// `rate_optimal_x`, `rate_smoother_x`, `rate_butterworth_x`, `rate_pt1_x`, `rate_raw_x`.
 pub fn output_name(kind: FilterKind, axis: Axis) -> String {
-    let k = match kind {
+    format!("rate_{}_{axis}", kind_stem(kind))
+}
+
+fn kind_stem(kind: FilterKind) -> &'static str {
+    match kind {
         FilterKind::None => "raw",
         FilterKind::BiasAware => "bias_aware",
         k => kind_name(k),
+    }
+}
+
+/// The stem of the output columns of `spec`: the kind's for one stage, the stages' names joined
+/// by `_` for a chain (`pt1_notch`).
+pub fn spec_stem(spec: &FilterSpec) -> String {
+    let names: Vec<&str> = spec
+        .stages()
+        .iter()
+        .map(|s| match s {
+            Stage::Butterworth { .. } => "butterworth",
+            Stage::Pt1 { .. } => "pt1",
+            Stage::Pt2 { .. } => "pt2",
+            Stage::Pt3 { .. } => "pt3",
+            Stage::Notch { .. } => "notch",
+            Stage::Kalman => "kalman",
+            Stage::BiasAware => "bias_aware",
+            Stage::Optimal { .. } => "optimal",
+            Stage::Smoother { .. } => "smoother",
+            Stage::Raw => "raw",
+        })
+        .collect();
+    names.join("_")
+}
+
+/// The platform's `[filter]` filter as a spec: the kind, with the table's order and cutoff for
+/// a low-pass.
+pub fn platform_spec(platform: &Platform) -> FilterSpec {
+    let f = &platform.filter;
+    let stage = match f.kind {
+        FilterKind::Kalman => Stage::Kalman,
+        FilterKind::BiasAware => Stage::BiasAware,
+        FilterKind::Optimal => Stage::Optimal { objective: None },
+        FilterKind::Smoother => Stage::Smoother { lag_ms: None },
+        FilterKind::Butterworth => Stage::Butterworth {
+            order: f.butterworth_order as usize,
+            cutoff_hz: f.butterworth_cutoff_hz,
+        },
+        FilterKind::Pt1 => Stage::Pt1 {
+            cutoff_hz: f.pt1_cutoff_hz,
+        },
+        FilterKind::None => Stage::Raw,
     };
-    format!("rate_{k}_{axis}")
+    FilterSpec::single(stage)
 }
 
 /// The finite samples after the start-up (the first second, at most a quarter of the record).
@@ -327,11 +448,101 @@ fn settled(x: &[f64], fs: f64) -> Vec<f64> {
         .collect()
 }
 
+/// How the filter of a [`LogFilterInput`] runs.
+enum Plan {
+    /// One of [`rate_filter`]'s filters, from the platform's settings (`kind` replaced, a
+    /// low-pass's order and cutoff from the spec).
+    Settings(FilterKind, Option<Stage>),
+    /// A chain of gyro-only stages.
+    Chain(GyroChain),
+    /// The model filter for an objective.
+    Model(Objective),
+    /// The smoother of the model filter, lag in ms.
+    Smoother(f64),
+}
+
+/// A built filter of one axis: what the figures and the settings need of it.
+enum Built {
+    Axis(AxisFilter),
+    Chain(GyroChain),
+    Model(Box<ModelFilter>),
+    Smoother(Box<ModelFilter>, Box<FixedLagSmoother>),
+}
+
+impl Built {
+    /// The gyro path's response at `freq_hz` (a smoother's lag removed): `(gain, phase rad)`.
+    fn gyro_response(&self, freq_hz: f64) -> (f64, f64) {
+        match self {
+            Built::Axis(f) => {
+                let r = f.gyro_response(freq_hz);
+                (r.gain, r.phase_rad)
+            }
+            Built::Chain(c) => {
+                let r = c.response(freq_hz);
+                (r.gain, r.phase_rad)
+            }
+            Built::Model(m) => {
+                let h = m.lti().paths(freq_hz).0;
+                (h.norm(), h.arg())
+            }
+            Built::Smoother(m, s) => {
+                let h = s.paths(freq_hz).0
+                    * num_complex::Complex64::from_polar(
+                        1.0,
+                        core::f64::consts::TAU * freq_hz * s.lag_samples() as f64
+                            / m.sensors.sample_rate_hz,
+                    );
+                (h.norm(), h.arg())
+            }
+        }
+    }
+}
+
+fn plan(input: &LogFilterInput<'_>) -> Result<Plan, LogFilterError> {
+    let fs = input.platform.sample_rate_hz;
+    let stages = input.filter.stages();
+    if let [stage] = stages {
+        return Ok(match *stage {
+            Stage::Kalman => Plan::Settings(FilterKind::Kalman, None),
+            Stage::BiasAware => Plan::Settings(FilterKind::BiasAware, None),
+            Stage::Raw => Plan::Settings(FilterKind::None, None),
+            Stage::Butterworth { .. } => Plan::Settings(FilterKind::Butterworth, Some(*stage)),
+            Stage::Pt1 { .. } => Plan::Settings(FilterKind::Pt1, Some(*stage)),
+            Stage::Optimal { objective } => Plan::Model(objective.unwrap_or_default()),
+            Stage::Smoother { lag_ms } => Plan::Smoother(lag_ms.unwrap_or(DEFAULT_SMOOTHER_LAG_MS)),
+            Stage::Pt2 { .. } | Stage::Pt3 { .. } | Stage::Notch { .. } => {
+                Plan::Chain(input.filter.build_gyro(fs).map_err(LogFilterError::Spec)?)
+            }
+        });
+    }
+    Ok(Plan::Chain(
+        input.filter.build_gyro(fs).map_err(LogFilterError::Spec)?,
+    ))
+}
+
+/// Whether `spec` fuses the angular acceleration on `platform`: the Kalman filters always, the
+/// model filters when the platform has accelerometers (or the caller gives the angular
+/// acceleration), the gyro-only stages never.
+pub fn spec_reads_acceleration(spec: &FilterSpec, platform: &Platform, alpha_given: bool) -> bool {
+    match spec.stages() {
+        [stage] if stage.is_model() => alpha_given || !platform.accelerometers.is_empty(),
+        stages => stages.iter().any(Stage::uses_acceleration),
+    }
+}
+
 /// Filters a log (see the module docs).
 pub fn filter_log(input: &LogFilterInput<'_>) -> Result<FilteredLog, LogFilterError> {
     let platform = input.platform;
     let fs = platform.sample_rate_hz;
-    let kalman = needs_acceleration(input.kind);
+    let plan = plan(input)?;
+    let alpha_given = matches!(input.acceleration, Acceleration::Records(_));
+    let kalman = match &plan {
+        Plan::Settings(kind, _) => needs_acceleration(*kind),
+        Plan::Chain(_) => false,
+        Plan::Model(_) | Plan::Smoother(_) => {
+            alpha_given || !matches!(input.acceleration, Acceleration::None)
+        }
+    };
     let gyro_cols: Vec<(Axis, &[f64])> =
         input.gyros.iter().map(|g| (g.axis, g.rate_rad_s)).collect();
 
@@ -351,63 +562,50 @@ pub fn filter_log(input: &LogFilterInput<'_>) -> Result<FilteredLog, LogFilterEr
         }
     };
 
-    // R and Q per axis.
-    let noise = if kalman {
+    // R and Q per axis (the Kalman filters of the platform's settings).
+    let rq = matches!(plan, Plan::Settings(..)) && kalman;
+    let noise = if rq {
         input.noise.axis_noise(platform)?
     } else {
         Vec::new()
     };
-    let paper_literal = kalman && input.noise.is_paper_literal();
+    let paper_literal = rq && input.noise.is_paper_literal();
 
     let mut settings = platform.filter;
-    settings.kind = input.kind;
+    let mut canonical = input.filter.clone();
+    if let Plan::Settings(kind, low_pass) = &plan {
+        settings.kind = *kind;
+        match low_pass {
+            Some(Stage::Butterworth { order, cutoff_hz }) => {
+                settings.butterworth_order = *order as u32;
+                settings.butterworth_cutoff_hz = *cutoff_hz;
+            }
+            Some(Stage::Pt1 { cutoff_hz }) => settings.pt1_cutoff_hz = *cutoff_hz,
+            _ => {}
+        }
+    }
     let mut axes = Vec::new();
     let mut outputs = Vec::new();
     let mut built = Vec::new();
     for g in input.gyros {
         let axis = g.axis;
-        let axis_noise = noise.iter().find(|n| n.axis == axis).copied();
-        settings.noise = match (paper_literal, axis_noise) {
-            (true, _) => NoiseSource::PaperLiteral,
-            (false, Some(n)) => NoiseSource::Explicit {
-                r_rad2_s2: n.r_rad2_s2,
-                q_rad2_s4: n.q_rad2_s4,
-            },
-            (false, None) => NoiseSource::Specs,
-        };
-        let unset = AxisNoise {
-            axis,
-            r_rad2_s2: 0.0,
-            q_rad2_s4: 0.0,
-        };
-        let spec = RateFilterSpec::from_settings(&settings, &axis_noise.unwrap_or(unset), fs);
-        let filter = spec
-            .build(fs)
-            .map_err(|source| LogFilterError::Build { axis, source })?;
-        let run = filter.run(g.rate_rad_s, alpha_of(axis));
-        let gain = filter.steady_gain().map(|k| k[0]);
-        let physical = kalman && !paper_literal;
+        let alpha = alpha_of(axis);
+        let nan_count = |x: &[f64]| x.iter().filter(|v| !v.is_finite()).count() as u32;
+        let mut used = FilterSettingsUsed::default();
         let mut result = AxisFiltered {
             axis,
             gyro_column: g.column.to_string(),
-            output_column: format!("{}[deg/s]", output_name(input.kind, axis)),
-            filter: spec.label(),
-            r_deg2_s2: axis_noise
-                .filter(|_| physical)
-                .map(|n| n.r_rad2_s2 * DEG_PER_RAD * DEG_PER_RAD),
-            q_deg2_s4: axis_noise
-                .filter(|_| physical)
-                .map(|n| n.q_rad2_s4 * DEG_PER_RAD * DEG_PER_RAD),
-            steady_gain: gain,
-            crossover_hz: filter.crossover_hz(),
-            missing_gyro: if kalman {
-                run.missing_gyro
-            } else {
-                g.rate_rad_s.iter().filter(|v| !v.is_finite()).count() as u32
-            },
-            missing_accel: run.missing_accel,
-            rejected: run.rejected,
-            final_bias_deg_s2: run.final_bias_rad_s2.map(|b| b * DEG_PER_RAD),
+            output_column: String::new(),
+            filter: String::new(),
+            settings: FilterSettingsUsed::default(),
+            r_deg2_s2: None,
+            q_deg2_s4: None,
+            steady_gain: None,
+            crossover_hz: None,
+            missing_gyro: nan_count(g.rate_rad_s),
+            missing_accel: if kalman { nan_count(alpha) } else { 0 },
+            rejected: 0,
+            final_bias_deg_s2: None,
             static_ish: false,
             input_level_deg_s_rt_hz: None,
             output_level_deg_s_rt_hz: None,
@@ -415,9 +613,136 @@ pub fn filter_log(input: &LogFilterInput<'_>) -> Result<FilteredLog, LogFilterEr
             input_rms_deg_s: None,
             output_rms_deg_s: None,
         };
-        set_levels(&mut result, platform, g.rate_rad_s, &run.rate_rad_s);
+        let (rate, filter) = match &plan {
+            Plan::Settings(kind, low_pass) => {
+                let axis_noise = noise.iter().find(|n| n.axis == axis).copied();
+                settings.noise = match (paper_literal, axis_noise) {
+                    (true, _) => NoiseSource::PaperLiteral,
+                    (false, Some(n)) => NoiseSource::Explicit {
+                        r_rad2_s2: n.r_rad2_s2,
+                        q_rad2_s4: n.q_rad2_s4,
+                    },
+                    (false, None) => NoiseSource::Specs,
+                };
+                let unset = AxisNoise {
+                    axis,
+                    r_rad2_s2: 0.0,
+                    q_rad2_s4: 0.0,
+                };
+                let spec = RateFilterSpec::from_settings(
+                    &settings,
+                    &axis_noise.unwrap_or(unset),
+                    fs,
+                )
+                .ok_or(LogFilterError::Spec(FilterSpecError::CannotBuild {
+                    stage: kind_name(*kind).into(),
+                    why: "is not one of the platform's R, Q or low-pass filters".into(),
+                }))?;
+                let filter = spec
+                    .build(fs)
+                    .map_err(|source| LogFilterError::Build { axis, source })?;
+                let run = filter.run(g.rate_rad_s, alpha);
+                let physical = kalman && !paper_literal;
+                result.filter = spec.label();
+                result.r_deg2_s2 = axis_noise
+                    .filter(|_| physical)
+                    .map(|n| n.r_rad2_s2 * DEG_PER_RAD * DEG_PER_RAD);
+                result.q_deg2_s4 = axis_noise
+                    .filter(|_| physical)
+                    .map(|n| n.q_rad2_s4 * DEG_PER_RAD * DEG_PER_RAD);
+                result.steady_gain = filter.steady_gain().map(|k| k[0]);
+                result.crossover_hz = filter.crossover_hz();
+                if kalman {
+                    result.missing_gyro = run.missing_gyro;
+                }
+                result.missing_accel = run.missing_accel;
+                result.rejected = run.rejected;
+                result.final_bias_deg_s2 = run.final_bias_rad_s2.map(|b| b * DEG_PER_RAD);
+                let stage = match spec {
+                    RateFilterSpec::Butterworth { order, cutoff_hz } => {
+                        used.order = Some(order);
+                        used.cutoff_hz = Some(cutoff_hz);
+                        Stage::Butterworth { order, cutoff_hz }
+                    }
+                    RateFilterSpec::Pt1 { cutoff_hz } => {
+                        used.cutoff_hz = Some(cutoff_hz);
+                        Stage::Pt1 { cutoff_hz }
+                    }
+                    RateFilterSpec::BiasAware { .. } => Stage::BiasAware,
+                    RateFilterSpec::Raw => Stage::Raw,
+                    _ => Stage::Kalman,
+                };
+                if used.cutoff_hz.is_some() {
+                    used.cutoff_source = Some(if low_pass.is_some() && !input.low_pass_from_platform {
+                        "--filter".into()
+                    } else {
+                        "the platform's [filter] table (default: 50 Hz, or fs/4 when lower)"
+                            .into()
+                    });
+                }
+                canonical = FilterSpec::single(stage);
+                (run.rate_rad_s, Built::Axis(filter))
+            }
+            Plan::Chain(chain) => {
+                result.filter = input.filter.summary();
+                (chain.run(g.rate_rad_s), Built::Chain(chain.clone()))
+            }
+            Plan::Model(objective) => {
+                let f = design(input, axis, *objective, !alpha.is_empty())?;
+                let rate = f
+                    .run(g.rate_rad_s, (!alpha.is_empty()).then_some(alpha))
+                    .map_err(|source| LogFilterError::Model {
+                        axis,
+                        what: "model filter",
+                        source,
+                    })?;
+                fill_model(&f, &mut used, &mut result);
+                canonical = FilterSpec::single(Stage::Optimal {
+                    objective: Some(*objective),
+                });
+                (rate, Built::Model(Box::new(f)))
+            }
+            Plan::Smoother(lag_ms) => {
+                let f = design(input, axis, Objective::Rate, !alpha.is_empty())?;
+                let lag_samples = (lag_ms * 1e-3 * fs).round() as usize;
+                let s = FixedLagSmoother::new(&f, lag_samples).map_err(|source| {
+                    LogFilterError::Model {
+                        axis,
+                        what: "smoother",
+                        source,
+                    }
+                })?;
+                let rate = s
+                    .run(g.rate_rad_s, (!alpha.is_empty()).then_some(alpha))
+                    .map_err(|source| LogFilterError::Model {
+                        axis,
+                        what: "smoother",
+                        source,
+                    })?;
+                fill_model(&f, &mut used, &mut result);
+                used.lag_ms = Some(lag_samples as f64 / fs * 1e3);
+                used.lag_samples = Some(lag_samples);
+                used.model_rate_std_deg_s = Some(s.model_rate_std_rad_s() * DEG_PER_RAD);
+                result.filter = format!(
+                    "fixed-lag smoother of the {}-state model, lag {} ms ({lag_samples} samples)",
+                    f.states(),
+                    seven(lag_samples as f64 / fs * 1e3)
+                );
+                canonical = FilterSpec::single(Stage::Smoother {
+                    lag_ms: Some(seven(lag_samples as f64 / fs * 1e3)),
+                });
+                (rate, Built::Smoother(Box::new(f), Box::new(s)))
+            }
+        };
+        used.spec = canonical.to_string();
+        result.settings = used;
+        result.output_column = format!(
+            "rate_{}_{axis}[deg/s]",
+            spec_stem(&canonical)
+        );
+        set_levels(&mut result, platform, g.rate_rad_s, &rate);
         axes.push(result);
-        outputs.push(run.rate_rad_s);
+        outputs.push(rate);
         built.push(filter);
     }
 
@@ -434,12 +759,39 @@ pub fn filter_log(input: &LogFilterInput<'_>) -> Result<FilteredLog, LogFilterEr
             moving.join(", ")
         ));
     }
+    if let Some(fc) = axes.first().and_then(|a| a.settings.cutoff_hz) {
+        if axes[0].settings.cutoff_source.as_deref() != Some("--filter") && fc < 50.0 {
+            notes.push(format!(
+                "the low-pass ran at {fc} Hz from the platform's [filter] table (its default is 50 Hz, or fs/4 = {} Hz when that is lower); give --filter {} to choose",
+                0.25 * fs,
+                axes[0].settings.spec
+            ));
+        }
+    }
+    if matches!(plan, Plan::Model(_) | Plan::Smoother(_)) && !kalman {
+        notes.push(
+            "no angular acceleration (no accelerometers, no --alpha-column): the model filter runs on the gyro alone, the angular acceleration a random walk of its model"
+                .into(),
+        );
+    }
+    let kind = match &plan {
+        Plan::Settings(k, _) => Some(*k),
+        Plan::Chain(_) => None,
+        Plan::Model(_) => Some(FilterKind::Optimal),
+        Plan::Smoother(_) => Some(FilterKind::Smoother),
+    };
+    let spec = axes
+        .first()
+        .map_or_else(|| input.filter.to_string(), |a| a.settings.spec.clone());
+    let stem = spec.parse().map_or_else(|_| "filtered".into(), |s| spec_stem(&s));
     let figures = input
         .figures
         .then(|| figures(&axes, &gyro_cols, &outputs, &built, fs));
     Ok(FilteredLog {
-        kind: input.kind,
-        noise: kalman.then(|| input.noise.clone()),
+        spec,
+        stem,
+        kind,
+        noise: rq.then(|| input.noise.clone()),
         acceleration,
         sample_rate_hz: fs,
         static_ish,
@@ -449,6 +801,116 @@ pub fn filter_log(input: &LogFilterInput<'_>) -> Result<FilteredLog, LogFilterEr
         outputs_rad_s: outputs,
         figures,
     })
+}
+
+/// `x` to seven significant digits (a lag in ms without float noise).
+fn seven(x: f64) -> f64 {
+    format!("{x:.6e}").parse().unwrap_or(x)
+}
+
+/// The model filter of `axis` for `objective`, on the gyro alone without angular acceleration.
+fn design(
+    input: &LogFilterInput<'_>,
+    axis: Axis,
+    objective: Objective,
+    with_accel: bool,
+) -> Result<ModelFilter, LogFilterError> {
+    ModelFilter::for_platform(
+        input.platform,
+        axis,
+        objective,
+        input.jerk_density_rad_s3_rt_hz,
+        with_accel,
+    )
+    .map_err(|source| LogFilterError::Model {
+        axis,
+        what: "model filter",
+        source,
+    })
+}
+
+/// The settings of a model filter and its crossover (gyro path −3 dB; none on the gyro alone).
+pub fn model_settings(f: &ModelFilter) -> (FilterSettingsUsed, Option<f64>) {
+    let mut used = FilterSettingsUsed {
+        spec: format!("optimal:{}", f.objective.name()),
+        ..FilterSettingsUsed::default()
+    };
+    let crossover = (f.measurements() > 1)
+        .then(|| gyro_crossover_hz(&f.estimator(), f.sensors.sample_rate_hz))
+        .flatten();
+    fill_model_settings(f, &mut used);
+    (used, crossover)
+}
+
+fn fill_model_settings(f: &ModelFilter, used: &mut FilterSettingsUsed) {
+    used.objective = Some(f.objective.name().into());
+    used.states = Some(f.states());
+    used.measurements = Some(f.measurements());
+    if let crate::optimal::MotionPrior::RandomWalk {
+        jerk_density_rad_s3_rt_hz,
+    } = f.prior
+    {
+        used.jerk_density_deg_s3_rt_hz = Some(jerk_density_rad_s3_rt_hz * DEG_PER_RAD);
+    }
+    used.accel_noise_scale = Some(f.accel_noise_scale);
+    let gains: Vec<f64> = (0..f.measurements())
+        .map(|j| f.steady.gain[(0, j)])
+        .collect();
+    used.rate_gains = Some(gains);
+    used.multiply_adds_per_sample = Some(f.multiply_adds_per_sample());
+    used.model_rate_std_deg_s = Some(f.model_rate_std_rad_s() * DEG_PER_RAD);
+}
+
+fn fill_model(f: &ModelFilter, used: &mut FilterSettingsUsed, result: &mut AxisFiltered) {
+    let (u, crossover) = model_settings(f);
+    *used = u;
+    result.steady_gain = used.rate_gains.as_ref().and_then(|g| g.first().copied());
+    result.crossover_hz = crossover;
+    result.filter = model_label(f);
+}
+
+/// The model filter in words.
+pub fn model_label(f: &ModelFilter) -> String {
+    format!(
+        "sensor-aware model filter, objective {}, {} states, {}",
+        f.objective.name(),
+        f.states(),
+        if f.measurements() > 1 {
+            "gyro and angular acceleration"
+        } else {
+            "gyro alone"
+        }
+    )
+}
+
+/// The lowest frequency where the gyro path's gain falls to `1/√2` (−3 dB), Hz: the
+/// gyro/accelerometer crossover of a fusing filter (a scan on a log grid, then bisection).
+pub fn gyro_crossover_hz(est: &Estimator, sample_rate_hz: f64) -> Option<f64> {
+    let target = core::f64::consts::FRAC_1_SQRT_2;
+    let gain = |f: f64| est.paths(f).0.norm();
+    let (lo, hi) = (1e-3_f64, 0.499 * sample_rate_hz);
+    let n = 400;
+    let mut prev = lo;
+    if gain(lo) <= target {
+        return Some(lo);
+    }
+    for i in 1..=n {
+        let f = lo * (hi / lo).powf(i as f64 / n as f64);
+        if gain(f) <= target {
+            let (mut a, mut b) = (prev, f);
+            for _ in 0..60 {
+                let m = (a * b).sqrt();
+                if gain(m) <= target {
+                    b = m;
+                } else {
+                    a = m;
+                }
+            }
+            return Some((a * b).sqrt());
+        }
+        prev = f;
+    }
+    None
 }
 
 /// Where the angular acceleration comes from, and the array's solution when it is solved
@@ -517,7 +979,7 @@ fn figures(
     axes: &[AxisFiltered],
     gyros: &[(Axis, &[f64])],
     outputs: &[Vec<f64>],
-    filters: &[AxisFilter],
+    filters: &[Built],
     fs: f64,
 ) -> FilterFigures {
     let n = gyros.first().map(|g| g.1.len()).unwrap_or(0);
@@ -570,9 +1032,9 @@ fn figures(
             .map(|i| lo * (hi / lo).powf(i as f64 / (k - 1) as f64))
             .collect();
         for &freq in &p.bode_freq_hz {
-            let resp = f.gyro_response(freq);
-            p.bode_gain_db.push(20.0 * resp.gain.log10());
-            p.bode_phase_deg.push(resp.phase_rad * DEG_PER_RAD);
+            let (gain, phase_rad) = f.gyro_response(freq);
+            p.bode_gain_db.push(20.0 * gain.log10());
+            p.bode_phase_deg.push(phase_rad * DEG_PER_RAD);
         }
         p.bode_label = format!("{} (axis {})", a.filter, a.axis);
     }

@@ -262,12 +262,14 @@ impl RateFilterSpec {
         )
     }
 
-    /// The filter named by a platform's `[filter]` table for one axis's noise.
+    /// The filter named by a platform's `[filter]` table for one axis's noise; `None` for the
+    /// model filters ([`FilterKind::is_model`]), which are designed from the sensor models by
+    /// [`crate::optimal`], not from `R` and `Q`.
     pub fn from_settings(
         settings: &FilterSettings,
         noise: &AxisNoise,
         sample_rate_hz: f64,
-    ) -> Self {
+    ) -> Option<Self> {
         let (r, q, reading) = match settings.noise {
             NoiseSource::Specs => (noise.r_rad2_s2, noise.q_rad2_s4, Reading::Physical),
             NoiseSource::Explicit {
@@ -282,7 +284,8 @@ impl RateFilterSpec {
         };
         let gate = settings.innovation_gate_sigma.map(|s| s * s);
         let t = 1.0 / sample_rate_hz;
-        match settings.kind {
+        Some(match settings.kind {
+            FilterKind::Optimal | FilterKind::Smoother => return None,
             FilterKind::None => RateFilterSpec::Raw,
             FilterKind::Butterworth => RateFilterSpec::Butterworth {
                 order: settings.butterworth_order as usize,
@@ -304,7 +307,7 @@ impl RateFilterSpec {
                 bias_q_per_step: settings.bias_random_walk_rad_s2_rt_s.powi(2) * t,
                 gate,
             },
-        }
+        })
     }
 
     /// Builds the filter for `sample_rate_hz`.

@@ -59,6 +59,28 @@ impl Objective {
     }
 }
 
+impl std::fmt::Display for Objective {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+impl std::str::FromStr for Objective {
+    type Err = String;
+
+    /// `rate`, `noise` or `los`, any case.
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s.trim().to_ascii_lowercase().as_str() {
+            "rate" => Ok(Objective::Rate),
+            "noise" => Ok(Objective::Noise),
+            "los" => Ok(Objective::Los),
+            _ => Err(format!(
+                "objective {s:?} is not one of rate, noise, los"
+            )),
+        }
+    }
+}
+
 /// Amplitude tolerance of the [`Objective::Noise`] tracking constraint (fraction).
 pub const NOISE_OBJECTIVE_AMPLITUDE_TOLERANCE: f64 = 0.005;
 /// Delay tolerance of the [`Objective::Noise`] tracking constraint, s.
@@ -190,6 +212,24 @@ impl ModelFilter {
         };
         f.objective = objective;
         Ok(f)
+    }
+
+    /// The filter of `axis` on `platform` for `objective`: the default scenario of the axis
+    /// (the `los` objective's loop is the default stabilization loop on this platform), on the
+    /// gyro alone when `with_accelerometers` is false or the platform has none.
+    pub fn for_platform(
+        platform: &crate::platform::Platform,
+        axis: Axis,
+        objective: Objective,
+        jerk_density_rad_s3_rt_hz: Option<f64>,
+        with_accelerometers: bool,
+    ) -> Result<Self, OptimalError> {
+        let sensors = AxisSensors::from_platform(platform, axis, with_accelerometers)?;
+        let mut cfg = crate::stabilize::StabilizeConfig::paper_default();
+        cfg.platform = platform.clone();
+        cfg.axes = vec![axis];
+        let scenario = Scenario::with_sensors(sensors, Some(cfg));
+        Self::for_objective(&scenario, objective, jerk_density_rad_s3_rt_hz)
     }
 
     fn los_search(scenario: &Scenario, jerk: f64) -> Result<Self, OptimalError> {

@@ -19,6 +19,7 @@ use serde::Serialize;
 
 use super::StabilizeError;
 use crate::filter_kind::FilterKind;
+use crate::optimal::{Objective, filter::ModelFilter, metrics::Scenario};
 use crate::platform::Platform;
 use crate::rate_filter::spec_noise;
 
@@ -42,6 +43,9 @@ pub struct FilterCase {
     /// The low-pass of a Butterworth or PT1 case; `None` takes the platform's `[filter]`
     /// settings. Ignored by the other kinds.
     pub low_pass: Option<LowPass>,
+    /// The objective of an [`FilterKind::Optimal`] case (`None`: [`Objective::Los`], the one
+    /// the loop is about). Ignored by the other kinds.
+    pub objective: Option<Objective>,
     /// Factor on every accelerometer's white-noise density (1: the platform's sensors; 0.1: a
     /// ten times better accelerometer). It changes both the simulated sensors and `Q`.
     pub accel_noise_scale: f64,
@@ -50,13 +54,15 @@ pub struct FilterCase {
 impl FilterCase {
     /// The paper's Fig. 10 comparison and its extensions: raw gyro, Butterworth 50 Hz 2nd
     /// order, Kalman with the platform's (CF-1 class) accelerometers, Kalman with accelerometers
-    /// ten times less noisy, and the bias-aware Kalman filter with the platform's.
+    /// ten times less noisy, the bias-aware Kalman filter with the platform's, and the model
+    /// filter of [`crate::optimal`] with the platform's, designed for the least LOS jitter.
     pub fn fig10() -> Vec<FilterCase> {
         vec![
             FilterCase {
                 label: "raw gyro".into(),
                 kind: FilterKind::None,
                 low_pass: None,
+                objective: None,
                 accel_noise_scale: 1.0,
             },
             FilterCase {
@@ -66,24 +72,35 @@ impl FilterCase {
                     order: 2,
                     cutoff_hz: 50.0,
                 }),
+                objective: None,
                 accel_noise_scale: 1.0,
             },
             FilterCase {
                 label: "Kalman, CF-1 class accelerometers".into(),
                 kind: FilterKind::Kalman,
                 low_pass: None,
+                objective: None,
                 accel_noise_scale: 1.0,
             },
             FilterCase {
                 label: "Kalman, accelerometers 10x less noisy".into(),
                 kind: FilterKind::Kalman,
                 low_pass: None,
+                objective: None,
                 accel_noise_scale: 0.1,
             },
             FilterCase {
                 label: "bias-aware Kalman, CF-1 class accelerometers".into(),
                 kind: FilterKind::BiasAware,
                 low_pass: None,
+                objective: None,
+                accel_noise_scale: 1.0,
+            },
+            FilterCase {
+                label: "model filter (objective los), CF-1 class accelerometers".into(),
+                kind: FilterKind::Optimal,
+                low_pass: None,
+                objective: Some(Objective::Los),
                 accel_noise_scale: 1.0,
             },
         ]
@@ -107,7 +124,11 @@ impl FilterCase {
                 order: 1,
                 cutoff_hz: settings.pt1_cutoff_hz,
             })),
-            FilterKind::Kalman | FilterKind::BiasAware | FilterKind::None => None,
+            FilterKind::Kalman
+            | FilterKind::BiasAware
+            | FilterKind::Optimal
+            | FilterKind::Smoother
+            | FilterKind::None => None,
         }
     }
 
@@ -215,6 +236,26 @@ impl Feedback {
                 })
                 .map_err(core("bias-aware filter"))?;
                 Feedback::BiasAware(kf.steady())
+            }
+            (FilterKind::Optimal, _) => {
+                let objective = case.objective.unwrap_or(Objective::Los);
+                let design = Scenario::new(platform, axis).and_then(|scenario| {
+                    ModelFilter::for_objective(&scenario, objective, None)
+                });
+                Feedback::Lti(
+                    design
+                        .map_err(|e| StabilizeError::Optimal(e.to_string()))?
+                        .lti(),
+                )
+            }
+            (FilterKind::Smoother, _) => {
+                return Err(StabilizeError::OutOfRange {
+                    parameter: "kind",
+                    value: f64::NAN,
+                    allowed: "a causal filter: the smoother needs samples after the one it \
+                              estimates and cannot close a loop"
+                        .into(),
+                });
             }
             // `low_pass_on` designs every low-pass kind, so `(_, None)` is only `None`.
             (FilterKind::None, _) | (_, None) => {

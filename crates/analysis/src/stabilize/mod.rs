@@ -78,6 +78,9 @@ pub enum StabilizeError {
     /// Building a filter from the platform failed.
     #[error(transparent)]
     Filter(RateFilterError),
+    /// Designing the model filter of a case failed (the design's message).
+    #[error("the model filter: {0}")]
+    Optimal(String),
     /// The simulated loop went unstable.
     #[error("the loop with filter `{filter}` diverged at t = {time_s} s")]
     Diverged {

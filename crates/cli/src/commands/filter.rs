@@ -7,9 +7,14 @@
 //! 2. The angular acceleration of every sample comes from the accelerometer array by least
 //!    squares, with the gyros' rates for the centripetal term
 //!    ([`gyroaid_analysis::rate_filter::angular_acceleration`]).
-//! 3. The filter (the platform's `[filter]` table, or `--filter`) runs on each axis; `R` and
-//!    `Q` come from the specs, from `--r-deg2-s2`/`--q-deg2-s4`, from `--paper-literal`, or
-//!    from a static log (`--tune-from`, as `gyroaid tune` measures them).
+//! 3. The filter (the platform's `[filter]` table, or `--filter SPEC` in the one spelling of
+//!    [`gyroaid_analysis::filter_spec`]: `butterworth:2:50`, `pt1:80`, `notch:220:40`, chains
+//!    with `+`, `kalman`, `bias-aware`, `optimal`, `smoother`, `raw`) runs on each axis; `R` and
+//!    `Q` of the paper's filters come from the specs, from `--r-deg2-s2`/`--q-deg2-s4`, from
+//!    `--paper-literal`, or from a static log (`--tune-from`, as `gyroaid tune` measures them);
+//!    the model filter (`optimal`, objective `--objective`) and its smoother (`smoother`, lag
+//!    `--lag-ms`) are designed from the platform's sensor models, on the gyro alone when there
+//!    are no accelerometers.
 //! 4. The output CSV holds `t[s]`, the columns read, the angular acceleration used
 //!    (`alpha_array_<axis>[deg/s^2]` when computed) and the filtered rates
 //!    (`rate_kalman_x[deg/s]`, `rate_butterworth_x[deg/s]`, ...). The counts of missing and
@@ -22,10 +27,13 @@
 
 use std::path::PathBuf;
 
+use gyroaid_analysis::filter_spec::{FilterSpec, Stage};
 use gyroaid_analysis::log_filter::{
-    self, Acceleration, AlphaRecord, LogFilterError, LogFilterInput, NoiseOrigin, kind_name,
+    self, Acceleration, AlphaRecord, LogFilterError, LogFilterInput, NoiseOrigin,
 };
-use gyroaid_analysis::platform::{FilterKind, Platform};
+use gyroaid_analysis::optimal::Objective;
+use gyroaid_analysis::platform::Platform;
+use gyroaid_core::units::RAD_PER_DEG;
 use gyroaid_analysis::progress::Progress;
 use gyroaid_analysis::tune::{self, GyroRecord};
 use gyroaid_core::Axis;
@@ -41,29 +49,23 @@ use crate::io::output::{Outputs, is_stdout};
 use crate::io::platform::{load_platform, platform_at_rate};
 use crate::io::{ColumnRequest, Input, Quantity};
 
-/// The filter to run (`--filter`).
+/// `--objective` of the model filter.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
-pub enum FilterArg {
-    /// The paper's Kalman filter: gyro rate fused with the measured angular acceleration.
-    Kalman,
-    /// The two-state Kalman filter that also estimates an angular-acceleration bias.
-    BiasAware,
-    /// A Butterworth low-pass on the gyro (order and cutoff from the platform file).
-    Butterworth,
-    /// A first-order low-pass on the gyro (cutoff from the platform file).
-    Pt1,
-    /// The raw gyro.
-    None,
+pub enum ObjectiveArg {
+    /// Least rate error for the motion prior (`--jerk-density`).
+    Rate,
+    /// Lowest static noise level that still tracks a 15 Hz sine within 0.5 % and 0.1 ms.
+    Noise,
+    /// Least line-of-sight jitter of the stabilization loop at its nominal gain.
+    Los,
 }
 
-impl From<FilterArg> for FilterKind {
-    fn from(f: FilterArg) -> Self {
-        match f {
-            FilterArg::Kalman => FilterKind::Kalman,
-            FilterArg::BiasAware => FilterKind::BiasAware,
-            FilterArg::Butterworth => FilterKind::Butterworth,
-            FilterArg::Pt1 => FilterKind::Pt1,
-            FilterArg::None => FilterKind::None,
+impl From<ObjectiveArg> for Objective {
+    fn from(o: ObjectiveArg) -> Self {
+        match o {
+            ObjectiveArg::Rate => Objective::Rate,
+            ObjectiveArg::Noise => Objective::Noise,
+            ObjectiveArg::Los => Objective::Los,
         }
     }
 }
@@ -79,9 +81,23 @@ pub struct Args {
     /// built-in platform of docs/design.md §2.
     #[arg(long, value_name = "FILE")]
     pub platform: Option<PathBuf>,
-    /// The filter (default: the platform's `[filter] kind`).
+    /// The filter: `butterworth:ORDER:CUTOFF_HZ`, `pt1:CUTOFF_HZ`, `pt2:…`, `pt3:…`,
+    /// `notch:CENTRE_HZ:BANDWIDTH_HZ`, chains with `+` (`pt1:80+notch:220:40`), `kalman`,
+    /// `bias-aware`, `optimal[:rate|noise|los]`, `smoother[:LAG_MS]`, `raw`; bare `butterworth`
+    /// and `pt1` take the platform's order and cutoff (default: the platform's `[filter] kind`).
+    #[arg(long, value_name = "SPEC")]
+    pub filter: Option<String>,
+    /// What the `optimal` filter is tuned for (default rate).
     #[arg(long, value_enum)]
-    pub filter: Option<FilterArg>,
+    pub objective: Option<ObjectiveArg>,
+    /// The `smoother`'s lag, ms (default 40; the output at each sample uses the samples up to
+    /// this much later).
+    #[arg(long, value_name = "MS")]
+    pub lag_ms: Option<f64>,
+    /// The model filters' motion prior: the density of the jerk that drives the angular
+    /// acceleration, °/s³/√Hz (default: the one that meets the reference motion M1, 57.3 × 0.75).
+    #[arg(long, value_name = "DEG_S3_RT_HZ")]
+    pub jerk_density: Option<f64>,
     /// `R`, the variance of one gyro sample, (°/s)² (with --q-deg2-s4).
     #[arg(
         long,
@@ -145,21 +161,18 @@ pub fn run(args: &Args, ctx: &Context) -> anyhow::Result<()> {
         }
     }
     let platform = load_platform(args.platform.as_deref())?.platform;
-    let kind: FilterKind = args
-        .filter
-        .map(FilterKind::from)
-        .unwrap_or(platform.filter.kind);
-    let kalman = log_filter::needs_acceleration(kind);
+    let spec = filter_spec(args, &platform)?;
+    let needs_alpha = spec.uses_acceleration();
+    let kalman = log_filter::spec_reads_acceleration(&spec, &platform, !args.alpha_column.is_empty());
     let input = Input::from_arg(&args.log);
 
     // What to read: the gyros, and the angular acceleration or the accelerometers.
     let gyros = gyro_requests(&platform)?;
-    let alphas = alpha_requests(args, &platform, kind)?;
+    let alphas = alpha_requests(args, &platform, &spec)?;
     let accels = if kalman && alphas.is_empty() {
-        if platform.accelerometers.is_empty() {
+        if platform.accelerometers.is_empty() && needs_alpha {
             return Err(UsageError(format!(
-                "the {} filter needs angular acceleration, and the platform has no accelerometers; give --alpha-column or choose --filter butterworth|pt1|none",
-                kind_name(kind)
+                "the {spec} filter needs angular acceleration, and the platform has no accelerometers; give --alpha-column or choose --filter optimal (the gyro-only model filter), butterworth:2:50, pt1:80 or raw"
             ))
             .into());
         }
@@ -216,7 +229,11 @@ pub fn run(args: &Args, ctx: &Context) -> anyhow::Result<()> {
 
     let filtered = log_filter::filter_log(&LogFilterInput {
         platform: &platform,
-        kind,
+        filter: spec,
+        jerk_density_rad_s3_rt_hz: args.jerk_density.map(|j| j * RAD_PER_DEG),
+        low_pass_from_platform: args.filter.as_deref().is_none_or(|f| {
+            ["butterworth", "bw", "pt1"].contains(&f.trim().to_ascii_lowercase().as_str())
+        }),
         gyros: &gyro_records,
         acceleration,
         noise,
@@ -293,15 +310,14 @@ fn noise_origin(
 fn alpha_requests(
     args: &Args,
     platform: &Platform,
-    kind: FilterKind,
+    spec: &FilterSpec,
 ) -> anyhow::Result<Vec<(Axis, ColumnRequest)>> {
     if args.alpha_column.is_empty() {
         return Ok(Vec::new());
     }
-    if !log_filter::needs_acceleration(kind) {
+    if !log_filter::spec_reads_acceleration(spec, platform, true) {
         return Err(UsageError(format!(
-            "--alpha-column is for the Kalman filters; the filter is {}",
-            kind_name(kind)
+            "--alpha-column is for the filters that fuse the angular acceleration (kalman, bias-aware, optimal, smoother); the filter is {spec}"
         ))
         .into());
     }
@@ -353,4 +369,102 @@ fn axes_list(axes: &[Axis]) -> String {
         .map(|a| a.to_string())
         .collect::<Vec<_>>()
         .join(", ")
+}
+
+/// The filter to run: `--filter` (bare `butterworth`/`pt1` with the platform's values), or the
+/// platform's `[filter]`; `--objective` and `--lag-ms` fill in the model filters' values, and
+/// are refused for any other filter or when the spec already gives a different one.
+fn filter_spec(args: &Args, platform: &Platform) -> anyhow::Result<FilterSpec> {
+    let spec = match args.filter.as_deref() {
+        None => log_filter::platform_spec(platform),
+        Some(text) => match text.trim().to_ascii_lowercase().as_str() {
+            // The platform's order and cutoff, as before the spec had values.
+            "butterworth" | "bw" | "pt1" => {
+                let mut p = platform.clone();
+                p.filter.kind = if text.trim().eq_ignore_ascii_case("pt1") {
+                    gyroaid_analysis::platform::FilterKind::Pt1
+                } else {
+                    gyroaid_analysis::platform::FilterKind::Butterworth
+                };
+                log_filter::platform_spec(&p)
+            }
+            "none" => FilterSpec::single(Stage::Raw),
+            _ => text
+                .parse::<FilterSpec>()
+                .map_err(|e| UsageError(format!("--filter: {e}")))?,
+        },
+    };
+    let objective = args.objective.map(Objective::from);
+    if let Some(lag) = args.lag_ms {
+        if !(lag.is_finite() && lag >= 0.0) {
+            return Err(UsageError(format!("--lag-ms must be a number of ms ≥ 0, got {lag}")).into());
+        }
+    }
+    if let Some(j) = args.jerk_density {
+        if !(j.is_finite() && j > 0.0) {
+            return Err(UsageError(format!("--jerk-density must be a positive number of °/s³/√Hz, got {j}")).into());
+        }
+    }
+    let stages = match spec.stages() {
+        [Stage::Optimal { objective: given }] => {
+            if args.lag_ms.is_some() {
+                return Err(UsageError("--lag-ms is for --filter smoother".into()).into());
+            }
+            match (given, objective) {
+                (Some(a), Some(b)) if *a != b => {
+                    return Err(UsageError(format!(
+                        "--filter {spec} and --objective {b} disagree; give one"
+                    ))
+                    .into());
+                }
+                _ => vec![Stage::Optimal {
+                    objective: Some(given.or(objective).unwrap_or_default()),
+                }],
+            }
+        }
+        [Stage::Smoother { lag_ms: given }] => {
+            if objective.is_some_and(|o| o != Objective::Rate) {
+                return Err(UsageError(
+                    "--objective: the smoother minimizes the rate error; it has no other objective"
+                        .into(),
+                )
+                .into());
+            }
+            match (given, args.lag_ms) {
+                (Some(a), Some(b)) if *a != b => {
+                    return Err(UsageError(format!(
+                        "--filter {spec} and --lag-ms {b} disagree; give one"
+                    ))
+                    .into());
+                }
+                _ => vec![Stage::Smoother {
+                    lag_ms: Some(given.or(args.lag_ms).unwrap_or(
+                        gyroaid_analysis::filter_spec::DEFAULT_SMOOTHER_LAG_MS,
+                    )),
+                }],
+            }
+        }
+        stages => {
+            if objective.is_some() {
+                return Err(UsageError(format!(
+                    "--objective is for --filter optimal; the filter is {spec}"
+                ))
+                .into());
+            }
+            if args.lag_ms.is_some() {
+                return Err(UsageError(format!(
+                    "--lag-ms is for --filter smoother; the filter is {spec}"
+                ))
+                .into());
+            }
+            if args.jerk_density.is_some() {
+                return Err(UsageError(format!(
+                    "--jerk-density is for --filter optimal and smoother; the filter is {spec}"
+                ))
+                .into());
+            }
+            stages.to_vec()
+        }
+    };
+    Ok(FilterSpec::new(stages).unwrap_or(spec))
 }

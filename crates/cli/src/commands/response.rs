@@ -11,7 +11,17 @@
 
 use std::path::PathBuf;
 
-use gyroaid_analysis::filter_response::{self, ResponseFilter, Responses, SensorModels};
+use std::sync::Arc;
+
+use gyroaid_analysis::filter_response::{
+    self, ModelResponseFilter, ResponseFilter, Responses, SensorModels,
+};
+use gyroaid_analysis::filter_spec::{DEFAULT_SMOOTHER_LAG_MS, FilterSpec, Stage};
+use gyroaid_analysis::log_filter;
+use gyroaid_analysis::optimal::filter::ModelFilter;
+use gyroaid_analysis::optimal::metrics::Estimator;
+use gyroaid_analysis::optimal::smoother::FixedLagSmoother;
+use gyroaid_analysis::optimal::Objective;
 use gyroaid_analysis::platform::Response as SensorResponse;
 use gyroaid_analysis::platform::{NoiseSource, Platform};
 use gyroaid_analysis::rate_filter::{self, RateFilterSpec, Reading};
@@ -29,7 +39,9 @@ use crate::io::platform::load_platform;
 #[command(group(clap::ArgGroup::new("frequencies").required(true).args(["freqs", "sweep"])))]
 pub struct Args {
     /// The filter, repeatable: `butterworth:ORDER:CUTOFF_HZ`, `pt1:CUTOFF_HZ`, `kalman`,
-    /// `bias-aware`, `raw`.
+    /// `bias-aware`, `optimal[:rate|noise|los]` (the model filter; its total path always
+    /// through the platform's sensors), `smoother[:LAG_MS]` (its fixed-lag smoother, lag
+    /// removed), `raw`.
     #[arg(long, required = true, value_name = "SPEC")]
     pub filter: Vec<String>,
     /// Sample rate of the filter, Hz (default: the platform's).
@@ -167,38 +179,35 @@ enum Parsed {
     Pt1(f64),
     Kalman,
     BiasAware,
+    Model(Objective),
+    Smoother(f64),
 }
 
+/// One spec in the spelling of [`gyroaid_analysis::filter_spec`] (`butterworth:2:50`,
+/// `pt1:80`, `kalman`, `bias-aware`, `optimal[:OBJECTIVE]`, `smoother[:LAG_MS]`, `raw`).
 fn parse_spec(spec: &str) -> Result<Parsed, UsageError> {
-    let bad = |why: &str| {
-        UsageError(format!(
-            "--filter {spec:?}: {why}; expected butterworth:ORDER:CUTOFF_HZ, pt1:CUTOFF_HZ, kalman, bias-aware or raw"
-        ))
+    let parsed: FilterSpec = spec
+        .parse()
+        .map_err(|e| UsageError(format!("--filter: {e}")))?;
+    let [stage] = parsed.stages() else {
+        return Err(UsageError(format!(
+            "--filter {spec:?}: response evaluates one filter per --filter; give each stage its own --filter"
+        )));
     };
-    let parts: Vec<&str> = spec.split(':').map(str::trim).collect();
-    let number = |s: &str, what: &str| -> Result<f64, UsageError> {
-        s.parse::<f64>()
-            .ok()
-            .filter(|v| v.is_finite() && *v > 0.0)
-            .ok_or_else(|| bad(&format!("{what} {s:?} is not a positive number")))
-    };
-    match parts[0].to_ascii_lowercase().as_str() {
-        "raw" | "none" if parts.len() == 1 => Ok(Parsed::Raw),
-        "kalman" if parts.len() == 1 => Ok(Parsed::Kalman),
-        "bias-aware" | "bias_aware" if parts.len() == 1 => Ok(Parsed::BiasAware),
-        "butterworth" | "bw" if parts.len() == 3 => {
-            let order: usize = parts[1]
-                .parse()
-                .ok()
-                .filter(|o| (1..=8).contains(o))
-                .ok_or_else(|| bad(&format!("order {:?} must be an integer 1–8", parts[1])))?;
-            Ok(Parsed::Butterworth(order, number(parts[2], "cutoff")?))
+    Ok(match *stage {
+        Stage::Raw => Parsed::Raw,
+        Stage::Butterworth { order, cutoff_hz } => Parsed::Butterworth(order, cutoff_hz),
+        Stage::Pt1 { cutoff_hz } => Parsed::Pt1(cutoff_hz),
+        Stage::Kalman => Parsed::Kalman,
+        Stage::BiasAware => Parsed::BiasAware,
+        Stage::Optimal { objective } => Parsed::Model(objective.unwrap_or_default()),
+        Stage::Smoother { lag_ms } => Parsed::Smoother(lag_ms.unwrap_or(DEFAULT_SMOOTHER_LAG_MS)),
+        Stage::Pt2 { .. } | Stage::Pt3 { .. } | Stage::Notch { .. } => {
+            return Err(UsageError(format!(
+                "--filter {spec:?}: response evaluates butterworth, pt1, kalman, bias-aware, optimal, smoother and raw; {stage} is for gyroaid filter"
+            )));
         }
-        "pt1" if parts.len() == 2 => Ok(Parsed::Pt1(number(parts[1], "cutoff")?)),
-        "butterworth" | "bw" => Err(bad("give the order and the cutoff")),
-        "pt1" => Err(bad("give the cutoff")),
-        _ => Err(bad("unknown filter")),
-    }
+    })
 }
 
 /// Validates the flags into the filters, their `R` and `Q` and the sensors, and evaluates the
@@ -212,10 +221,14 @@ fn compute(args: &Args) -> anyhow::Result<Responses> {
     let needs_noise = parsed
         .iter()
         .any(|p| matches!(p, Parsed::Kalman | Parsed::BiasAware));
+    let needs_models = parsed
+        .iter()
+        .any(|p| matches!(p, Parsed::Model(_) | Parsed::Smoother(_)));
     let explicit_noise = args.r_deg2_s2.is_some() || args.paper_literal;
     let needs_platform = args.total
         || args.platform.is_some()
         || (needs_noise && !explicit_noise)
+        || needs_models
         || args.rate.is_none();
     let platform = if needs_platform {
         let mut p = load_platform(args.platform.as_deref())?.platform;
@@ -249,6 +262,7 @@ fn compute(args: &Args) -> anyhow::Result<Responses> {
         .filter
         .iter()
         .zip(&parsed)
+        .filter(|(_, p)| !matches!(p, Parsed::Model(_) | Parsed::Smoother(_)))
         .map(|(spec, p)| {
             let (r, q, reading, source) =
                 noise
@@ -272,6 +286,7 @@ fn compute(args: &Args) -> anyhow::Result<Responses> {
                     bias_q_per_step,
                     gate: None,
                 },
+                Parsed::Model(_) | Parsed::Smoother(_) => RateFilterSpec::Raw,
             };
             ResponseFilter {
                 spec: spec.clone(),
@@ -282,10 +297,73 @@ fn compute(args: &Args) -> anyhow::Result<Responses> {
         .collect();
     let sensors = sensors(args, platform.as_ref(), axis);
     let name = platform
+        .as_ref()
         .filter(|_| needs_noise || args.total)
-        .map(|p| p.name);
-    filter_response::responses(&filters, fs, &freqs, sensors.as_ref(), name)
-        .map_err(|e| UsageError(format!("--filter {e}")).into())
+        .map(|p| p.name.clone());
+    let mut result = filter_response::responses(&filters, fs, &freqs, sensors.as_ref(), name)
+        .map_err(|e| UsageError(format!("--filter {e}")))?;
+    if needs_models {
+        // The model filters in the order given, among the others.
+        let p = platform.as_ref().expect("loaded for the model filters");
+        let mut others = std::mem::take(&mut result.filters).into_iter();
+        for (spec, parsed) in args.filter.iter().zip(&parsed) {
+            let model = match *parsed {
+                Parsed::Model(objective) => model_filter(p, axis, spec, objective, None)?,
+                Parsed::Smoother(lag_ms) => model_filter(p, axis, spec, Objective::Rate, Some(lag_ms))?,
+                _ => {
+                    result.filters.extend(others.next());
+                    continue;
+                }
+            };
+            result
+                .filters
+                .push(filter_response::model_response(&model, &freqs));
+        }
+        result.platform = Some(p.name.clone());
+    }
+    Ok(result)
+}
+
+/// The model filter (or, with a lag, its smoother) of `axis` on `platform`, as `response`
+/// evaluates it.
+fn model_filter(
+    platform: &Platform,
+    axis: Axis,
+    spec: &str,
+    objective: Objective,
+    lag_ms: Option<f64>,
+) -> anyhow::Result<ModelResponseFilter> {
+    let design = |e: gyroaid_analysis::optimal::OptimalError| {
+        UsageError(format!("--filter {spec:?} on platform `{}`, axis {axis}: {e}", platform.name))
+    };
+    let f = ModelFilter::for_platform(platform, axis, objective, None, true).map_err(design)?;
+    let (mut settings, crossover_hz) = log_filter::model_settings(&f);
+    let (label, estimator) = match lag_ms {
+        None => (log_filter::model_label(&f), f.estimator()),
+        Some(lag_ms) => {
+            let fs = platform.sample_rate_hz;
+            let lag_samples = (lag_ms * 1e-3 * fs).round() as usize;
+            let s = FixedLagSmoother::new(&f, lag_samples).map_err(design)?;
+            settings.lag_ms = Some(lag_samples as f64 / fs * 1e3);
+            settings.lag_samples = Some(lag_samples);
+            settings.model_rate_std_deg_s = Some(s.model_rate_std_rad_s() * DEG_PER_RAD);
+            settings.spec = format!("smoother:{}", lag_samples as f64 / fs * 1e3);
+            let label = format!(
+                "fixed-lag smoother of the {}-state model, lag {} samples",
+                f.states(),
+                lag_samples
+            );
+            (label.clone(), Estimator::smoother(label, Arc::new(s), fs))
+        }
+    };
+    Ok(ModelResponseFilter {
+        spec: spec.to_string(),
+        label,
+        estimator,
+        sensors: f.sensors.clone(),
+        settings,
+        crossover_hz,
+    })
 }
 
 /// `R` and `Q` (SI) of the Kalman filters, their reading and where they came from, in the

@@ -5,7 +5,7 @@ use std::io::{self, Write};
 
 use gyroaid_analysis::array_eval::ArrayEvaluation;
 use gyroaid_analysis::filter_response::Responses;
-use gyroaid_analysis::log_filter::{FilteredLog, output_name};
+use gyroaid_analysis::log_filter::FilteredLog;
 use gyroaid_analysis::reproduce::Reproduction;
 use gyroaid_analysis::sim::SimOutput;
 use gyroaid_analysis::stabilize::StabilizeReport;
@@ -31,7 +31,7 @@ pub fn filtered_log(w: &mut dyn Write, table: &Table, log: &FilteredLog) -> io::
     let out_names: Vec<String> = log
         .axes
         .iter()
-        .map(|a| output_name(log.kind, a.axis))
+        .map(|a| format!("rate_{}_{}", log.stem, a.axis))
         .collect();
     let mut csv: Vec<CsvColumn<'_>> = vec![CsvColumn::new("t", Unit::Second, &times)];
     for c in &table.columns {

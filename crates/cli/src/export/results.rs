@@ -6,7 +6,7 @@
 use gyroaid_analysis::column_noise::{ColumnNoise, NoiseAnalysis, NoiseSettings};
 use gyroaid_analysis::delay::{AutoFrequency, DelayMeasurement, SignalDelay};
 use gyroaid_analysis::log_filter::{
-    AccelerationOrigin, AxisFiltered, FilteredLog, NoiseOrigin, kind_name,
+    AccelerationOrigin, AxisFiltered, FilteredLog, NoiseOrigin,
 };
 use gyroaid_analysis::platform::NoiseSource;
 use gyroaid_analysis::tune::{AxisTune, QSource, Tuning};
@@ -21,8 +21,11 @@ pub struct FilterResult {
     pub input: String,
     /// The platform's name.
     pub platform: String,
-    /// The filter kind (`kalman`, `bias-aware`, `butterworth`, `pt1`, `none`).
+    /// The filter as `--filter` spells it, every value filled in (`kalman`,
+    /// `butterworth:2:25`, `optimal:rate`, `smoother:40`, `pt1:80+notch:220:40`).
     pub kind: String,
+    /// The filter in words (the first axis's; each axis's `settings` has the values).
+    pub settings: String,
     /// Where `R` and `Q` came from (Kalman filters).
     pub noise_source: Option<String>,
     /// Where the angular acceleration came from (Kalman filters).
@@ -63,7 +66,8 @@ impl FilterResult {
         FilterResult {
             input: table.source.clone(),
             platform: platform.to_string(),
-            kind: kind_name(log.kind).into(),
+            kind: log.spec.clone(),
+            settings: log.axes.first().map(|a| a.filter.clone()).unwrap_or_default(),
             noise_source: log.noise.as_ref().map(describe_noise),
             acceleration_source: log.acceleration.as_ref().map(describe_acceleration),
             sample_rate_hz: log.sample_rate_hz,

@@ -38,6 +38,13 @@ pub fn filter(r: &FilterResult) -> String {
     if let Some(a) = &r.acceleration_source {
         s.push_str(&format!("angular acceleration: {a}\n"));
     }
+    s.push_str(&format!("filter: {} (--filter {})\n", r.settings, r.kind));
+    for a in &r.axes {
+        let line = filter_settings_line(&a.settings, a.crossover_hz);
+        if !line.is_empty() {
+            s.push_str(&format!("  axis {}: {line}\n", a.axis));
+        }
+    }
     s.push_str(&format!(
         "  {:<5} {:<22} {:>9} {:>8} {:>8} {:>8} {:>8} {:>12} {:>12} {:>7}\n",
         "axis",
@@ -83,6 +90,66 @@ pub fn filter(r: &FilterResult) -> String {
     }
     s.push('\n');
     s
+}
+
+/// The values a filter ran with, in words and units (empty for the paper's filters, whose `K`
+/// and crossover are in the table).
+pub(crate) fn filter_settings_line(
+    u: &gyroaid_analysis::log_filter::FilterSettingsUsed,
+    crossover_hz: Option<f64>,
+) -> String {
+    let mut parts = Vec::new();
+    if let Some(o) = u.order {
+        parts.push(format!("order {o}"));
+    }
+    if let Some(fc) = u.cutoff_hz {
+        parts.push(format!(
+            "cutoff {fc} Hz (from {})",
+            u.cutoff_source.as_deref().unwrap_or("--filter")
+        ));
+    }
+    if let Some(o) = &u.objective {
+        parts.push(format!("objective {o}"));
+    }
+    if let (Some(n), Some(m)) = (u.states, u.measurements) {
+        parts.push(format!(
+            "{n} states, {}",
+            if m > 1 {
+                "gyro + angular acceleration"
+            } else {
+                "gyro alone"
+            }
+        ));
+    }
+    if let Some(j) = u.jerk_density_deg_s3_rt_hz {
+        parts.push(format!("jerk prior {j:.4} °/s³/√Hz"));
+    }
+    if let Some(s) = u.accel_noise_scale.filter(|s| *s != 1.0) {
+        parts.push(format!("accelerometer noise assumed ×{s:.3}"));
+    }
+    if let Some(g) = &u.rate_gains {
+        let g: Vec<String> = g.iter().map(|v| format!("{v:.5}")).collect();
+        parts.push(format!("rate gains [{}]", g.join(", ")));
+    }
+    if u.states.is_some() {
+        match crossover_hz {
+            Some(fc) => parts.push(format!("crossover (gyro path −3 dB) {fc:.2} Hz")),
+            None => parts.push("no crossover (gyro alone)".into()),
+        }
+    }
+    if let Some(l) = u.lag_ms {
+        parts.push(format!(
+            "lag {l} ms ({} samples)",
+            u.lag_samples.unwrap_or_default()
+        ));
+    }
+    if let Some(m) = u.multiply_adds_per_sample {
+        parts.push(format!("{m} multiply-adds/sample"));
+    }
+    if let Some(e) = u.model_rate_std_deg_s {
+        parts.push(format!("model's own rate error {e:.5} °/s"));
+    }
+    parts.join(", ")
 }
 
 /// `gyroaid tune`: `R` and `Q` per axis beside the specs, the whiteness check, the notes and

@@ -13,7 +13,7 @@ pub fn filter(r: &FilterResult, p: &FilterFigures, command_line: &[String]) -> R
         "{} filter on platform `{}`, {} samples at {} Hz",
         r.kind, r.platform, r.samples, r.sample_rate_hz
     ));
-    report.condition("Filter", r.kind.clone());
+    report.condition("Filter", format!("{} (--filter {})", r.settings, r.kind));
     if let Some(n) = &r.noise_source {
         report.condition("R, Q from", n.clone());
     }
@@ -46,7 +46,8 @@ pub fn filter(r: &FilterResult, p: &FilterFigures, command_line: &[String]) -> R
         .column("Gated", "")
         .column("Input level", "°/s/√Hz")
         .column("Output level", "°/s/√Hz")
-        .column("Ratio", "");
+        .column("Ratio", "")
+        .column("Settings", "");
     let num = |v: Option<f64>, d: usize| v.map(|v| Cell::num(v, d)).unwrap_or_else(Cell::empty);
     for a in &r.axes {
         t.row([
@@ -62,6 +63,10 @@ pub fn filter(r: &FilterResult, p: &FilterFigures, command_line: &[String]) -> R
             num(a.input_level_deg_s_rt_hz, 3),
             num(a.output_level_deg_s_rt_hz, 3),
             num(a.level_ratio, 3),
+            Cell::text(crate::export::text::filter_settings_line(
+                &a.settings,
+                a.crossover_hz,
+            )),
         ]);
     }
     t.footnote(
