@@ -55,7 +55,8 @@ impl FilterCase {
     /// The paper's Fig. 10 comparison and its extensions: raw gyro, Butterworth 50 Hz 2nd
     /// order, Kalman with the platform's (CF-1 class) accelerometers, Kalman with accelerometers
     /// ten times less noisy, the bias-aware Kalman filter with the platform's, and the model
-    /// filter of [`crate::optimal`] with the platform's, designed for the least LOS jitter.
+    /// filter of [`crate::optimal`] with the platform's, designed for the least rate error (the
+    /// fastest loop) and for the least LOS jitter.
     pub fn fig10() -> Vec<FilterCase> {
         vec![
             FilterCase {
@@ -97,7 +98,14 @@ impl FilterCase {
                 accel_noise_scale: 1.0,
             },
             FilterCase {
-                label: "model filter (objective los), CF-1 class accelerometers".into(),
+                label: "model filter, objective rate".into(),
+                kind: FilterKind::Optimal,
+                low_pass: None,
+                objective: Some(Objective::Rate),
+                accel_noise_scale: 1.0,
+            },
+            FilterCase {
+                label: "model filter, objective los".into(),
                 kind: FilterKind::Optimal,
                 low_pass: None,
                 objective: Some(Objective::Los),
@@ -108,7 +116,7 @@ impl FilterCase {
 
     /// Whether the filter uses the accelerometers.
     pub fn uses_accelerometers(&self) -> bool {
-        self.kind.uses_acceleration()
+        self.kind.uses_acceleration() || self.kind.is_model()
     }
 
     /// The low-pass this case runs on `platform`: its own, or the platform's `[filter]`
