@@ -158,9 +158,7 @@ impl fmt::Display for Stage {
             Stage::Kalman => f.write_str("kalman"),
             Stage::BiasAware => f.write_str("bias-aware"),
             Stage::Optimal { objective: None } => f.write_str("optimal"),
-            Stage::Optimal {
-                objective: Some(o),
-            } => write!(f, "optimal:{}", o.name()),
+            Stage::Optimal { objective: Some(o) } => write!(f, "optimal:{}", o.name()),
             Stage::Smoother { lag_ms: None } => f.write_str("smoother"),
             Stage::Smoother { lag_ms: Some(l) } => write!(f, "smoother:{l}"),
             Stage::Raw => f.write_str("raw"),

@@ -26,7 +26,7 @@ use crate::levels;
 use crate::optimal::filter::ModelFilter;
 use crate::optimal::metrics::Estimator;
 use crate::optimal::smoother::FixedLagSmoother;
-use crate::optimal::{OptimalError, Objective};
+use crate::optimal::{Objective, OptimalError};
 use crate::platform::{FilterKind, NoiseSource, Platform};
 use crate::progress::NoProgress;
 use crate::psd::{self, WelchConfig};
@@ -629,15 +629,12 @@ pub fn filter_log(input: &LogFilterInput<'_>) -> Result<FilteredLog, LogFilterEr
                     r_rad2_s2: 0.0,
                     q_rad2_s4: 0.0,
                 };
-                let spec = RateFilterSpec::from_settings(
-                    &settings,
-                    &axis_noise.unwrap_or(unset),
-                    fs,
-                )
-                .ok_or(LogFilterError::Spec(FilterSpecError::CannotBuild {
-                    stage: kind_name(*kind).into(),
-                    why: "is not one of the platform's R, Q or low-pass filters".into(),
-                }))?;
+                let spec =
+                    RateFilterSpec::from_settings(&settings, &axis_noise.unwrap_or(unset), fs)
+                        .ok_or(LogFilterError::Spec(FilterSpecError::CannotBuild {
+                            stage: kind_name(*kind).into(),
+                            why: "is not one of the platform's R, Q or low-pass filters".into(),
+                        }))?;
                 let filter = spec
                     .build(fs)
                     .map_err(|source| LogFilterError::Build { axis, source })?;
@@ -673,12 +670,13 @@ pub fn filter_log(input: &LogFilterInput<'_>) -> Result<FilteredLog, LogFilterEr
                     _ => Stage::Kalman,
                 };
                 if used.cutoff_hz.is_some() {
-                    used.cutoff_source = Some(if low_pass.is_some() && !input.low_pass_from_platform {
-                        "--filter".into()
-                    } else {
-                        "the platform's [filter] table (default: 50 Hz, or fs/4 when lower)"
-                            .into()
-                    });
+                    used.cutoff_source =
+                        Some(if low_pass.is_some() && !input.low_pass_from_platform {
+                            "--filter".into()
+                        } else {
+                            "the platform's [filter] table (default: 50 Hz, or fs/4 when lower)"
+                                .into()
+                        });
                 }
                 canonical = FilterSpec::single(stage);
                 (run.rate_rad_s, Built::Axis(filter))
@@ -736,10 +734,7 @@ pub fn filter_log(input: &LogFilterInput<'_>) -> Result<FilteredLog, LogFilterEr
         };
         used.spec = canonical.to_string();
         result.settings = used;
-        result.output_column = format!(
-            "rate_{}_{axis}[deg/s]",
-            spec_stem(&canonical)
-        );
+        result.output_column = format!("rate_{}_{axis}[deg/s]", spec_stem(&canonical));
         set_levels(&mut result, platform, g.rate_rad_s, &rate);
         axes.push(result);
         outputs.push(rate);
@@ -783,7 +778,9 @@ pub fn filter_log(input: &LogFilterInput<'_>) -> Result<FilteredLog, LogFilterEr
     let spec = axes
         .first()
         .map_or_else(|| input.filter.to_string(), |a| a.settings.spec.clone());
-    let stem = spec.parse().map_or_else(|_| "filtered".into(), |s| spec_stem(&s));
+    let stem = spec
+        .parse()
+        .map_or_else(|_| "filtered".into(), |s| spec_stem(&s));
     let figures = input
         .figures
         .then(|| figures(&axes, &gyro_cols, &outputs, &built, fs));

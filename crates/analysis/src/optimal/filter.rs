@@ -74,9 +74,7 @@ impl std::str::FromStr for Objective {
             "rate" => Ok(Objective::Rate),
             "noise" => Ok(Objective::Noise),
             "los" => Ok(Objective::Los),
-            _ => Err(format!(
-                "objective {s:?} is not one of rate, noise, los"
-            )),
+            _ => Err(format!("objective {s:?} is not one of rate, noise, los")),
         }
     }
 }

@@ -7,6 +7,7 @@
 //!
 //! | module | what |
 //! | --- | --- |
+//! | [`comparison`] | every filter against the optimum, with the ±20 % robustness |
 //! | [`model`] | the continuous model of an axis from the platform, motion priors, M1 |
 //! | [`discrete`] | Van Loan discretization, the steady filter (the core's Riccati solver) |
 //! | [`filter`] | the model filter for an objective (`rate`, `noise`, `los`), run over records |
@@ -18,6 +19,7 @@
 //! | [`lti`] | a state-space estimator and its two transfer paths |
 //! | [`mat`] | a small dense matrix |
 
+pub mod comparison;
 pub mod discrete;
 pub mod filter;
 pub mod identify;

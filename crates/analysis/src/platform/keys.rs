@@ -423,7 +423,15 @@ pub(crate) mod filter {
     pub(crate) const KIND: Key = Key {
         name: "kind",
         unit: "",
-        allowed: Allowed::OneOf(&["kalman", "bias-aware", "optimal", "smoother", "butterworth", "pt1", "none"]),
+        allowed: Allowed::OneOf(&[
+            "kalman",
+            "bias-aware",
+            "optimal",
+            "smoother",
+            "butterworth",
+            "pt1",
+            "none",
+        ]),
         comment: "\"kalman\", \"bias-aware\", \"optimal\", \"smoother\", \"butterworth\", \"pt1\" or \"none\"",
     };
     pub(crate) const NOISE_SOURCE: Key = Key {

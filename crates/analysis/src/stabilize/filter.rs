@@ -247,9 +247,8 @@ impl Feedback {
             }
             (FilterKind::Optimal, _) => {
                 let objective = case.objective.unwrap_or(Objective::Los);
-                let design = Scenario::new(platform, axis).and_then(|scenario| {
-                    ModelFilter::for_objective(&scenario, objective, None)
-                });
+                let design = Scenario::new(platform, axis)
+                    .and_then(|scenario| ModelFilter::for_objective(&scenario, objective, None));
                 Feedback::Lti(
                     design
                         .map_err(|e| StabilizeError::Optimal(e.to_string()))?

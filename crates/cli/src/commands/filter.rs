@@ -33,10 +33,10 @@ use gyroaid_analysis::log_filter::{
 };
 use gyroaid_analysis::optimal::Objective;
 use gyroaid_analysis::platform::Platform;
-use gyroaid_core::units::RAD_PER_DEG;
 use gyroaid_analysis::progress::Progress;
 use gyroaid_analysis::tune::{self, GyroRecord};
 use gyroaid_core::Axis;
+use gyroaid_core::units::RAD_PER_DEG;
 
 use super::Context;
 use crate::export::results::FilterResult;
@@ -163,7 +163,8 @@ pub fn run(args: &Args, ctx: &Context) -> anyhow::Result<()> {
     let platform = load_platform(args.platform.as_deref())?.platform;
     let spec = filter_spec(args, &platform)?;
     let needs_alpha = spec.uses_acceleration();
-    let kalman = log_filter::spec_reads_acceleration(&spec, &platform, !args.alpha_column.is_empty());
+    let kalman =
+        log_filter::spec_reads_acceleration(&spec, &platform, !args.alpha_column.is_empty());
     let input = Input::from_arg(&args.log);
 
     // What to read: the gyros, and the angular acceleration or the accelerometers.
@@ -397,12 +398,17 @@ fn filter_spec(args: &Args, platform: &Platform) -> anyhow::Result<FilterSpec> {
     let objective = args.objective.map(Objective::from);
     if let Some(lag) = args.lag_ms {
         if !(lag.is_finite() && lag >= 0.0) {
-            return Err(UsageError(format!("--lag-ms must be a number of ms ≥ 0, got {lag}")).into());
+            return Err(
+                UsageError(format!("--lag-ms must be a number of ms ≥ 0, got {lag}")).into(),
+            );
         }
     }
     if let Some(j) = args.jerk_density {
         if !(j.is_finite() && j > 0.0) {
-            return Err(UsageError(format!("--jerk-density must be a positive number of °/s³/√Hz, got {j}")).into());
+            return Err(UsageError(format!(
+                "--jerk-density must be a positive number of °/s³/√Hz, got {j}"
+            ))
+            .into());
         }
     }
     let stages = match spec.stages() {
@@ -438,9 +444,11 @@ fn filter_spec(args: &Args, platform: &Platform) -> anyhow::Result<FilterSpec> {
                     .into());
                 }
                 _ => vec![Stage::Smoother {
-                    lag_ms: Some(given.or(args.lag_ms).unwrap_or(
-                        gyroaid_analysis::filter_spec::DEFAULT_SMOOTHER_LAG_MS,
-                    )),
+                    lag_ms: Some(
+                        given
+                            .or(args.lag_ms)
+                            .unwrap_or(gyroaid_analysis::filter_spec::DEFAULT_SMOOTHER_LAG_MS),
+                    ),
                 }],
             }
         }

@@ -2,12 +2,15 @@
 //!
 //! Writes into `--out` (default `gyroaid-out/reproduce`), as one transaction (a failed run
 //! leaves nothing behind): `results.json` (the whole result model), `stabilize.json` (the
-//! stabilization loop of paper Fig. 10, as `gyroaid stabilize` computes it), the CSV behind
+//! stabilization loop of paper Fig. 10, as `gyroaid stabilize` computes it, with the model
+//! filters), `optimal.json` (every filter against the causal optimum and the ±20 % bandwidth
+//! robustness, [`compare_to_optimum`]), the CSV behind
 //! every figure, and `report.html`. Prints the comparison table beside the paper's numbers.
 
 use std::path::PathBuf;
 
 use anyhow::Context as _;
+use gyroaid_analysis::optimal::comparison::compare_to_optimum;
 use gyroaid_analysis::reproduce::{self, ReproduceConfig};
 use gyroaid_analysis::stabilize::{self, FilterCase, StabilizeConfig};
 
@@ -61,6 +64,10 @@ pub fn run(args: &Args, ctx: &Context) -> anyhow::Result<()> {
     stab_cfg.seed = args.seed;
     let stab = stabilize::compare(&stab_cfg, &FilterCase::fig10(), progress.as_ref())
         .context("running the stabilization loop")?;
+    // Every filter against the optimum (issue 13), on the first axis.
+    let axis = stab_cfg.platform.axes[0];
+    let optimum = compare_to_optimum(&stab_cfg.platform, axis)
+        .context("comparing the filters with the optimum")?;
     drop(progress);
 
     let mut files = Outputs::new();
@@ -68,9 +75,16 @@ pub fn run(args: &Args, ctx: &Context) -> anyhow::Result<()> {
     out.write_json("results.json", &result)?;
     csv::reproduce(out, &result)?;
     out.write_json("stabilize.json", &stab)?;
-    let html = html::reproduce(&result, &stab, &ctx.command_line).render();
+    out.write_json("optimal.json", &optimum)?;
+    let html = html::reproduce(&result, &stab, &optimum, &ctx.command_line).render();
     out.write_bytes("report.html", html.as_bytes())?;
-    let written = ctx.finish(files, &result, || text::reproduce(&result, &args.out))?;
+    let written = ctx.finish(files, &result, || {
+        format!(
+            "{}{}",
+            text::reproduce(&result, &args.out),
+            text::optimum(&optimum, &stab)
+        )
+    })?;
     ctx.say(&format!(
         "wrote {} files into {}",
         written.len(),

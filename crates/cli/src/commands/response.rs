@@ -18,10 +18,10 @@ use gyroaid_analysis::filter_response::{
 };
 use gyroaid_analysis::filter_spec::{DEFAULT_SMOOTHER_LAG_MS, FilterSpec, Stage};
 use gyroaid_analysis::log_filter;
+use gyroaid_analysis::optimal::Objective;
 use gyroaid_analysis::optimal::filter::ModelFilter;
 use gyroaid_analysis::optimal::metrics::Estimator;
 use gyroaid_analysis::optimal::smoother::FixedLagSmoother;
-use gyroaid_analysis::optimal::Objective;
 use gyroaid_analysis::platform::Response as SensorResponse;
 use gyroaid_analysis::platform::{NoiseSource, Platform};
 use gyroaid_analysis::rate_filter::{self, RateFilterSpec, Reading};
@@ -309,7 +309,9 @@ fn compute(args: &Args) -> anyhow::Result<Responses> {
         for (spec, parsed) in args.filter.iter().zip(&parsed) {
             let model = match *parsed {
                 Parsed::Model(objective) => model_filter(p, axis, spec, objective, None)?,
-                Parsed::Smoother(lag_ms) => model_filter(p, axis, spec, Objective::Rate, Some(lag_ms))?,
+                Parsed::Smoother(lag_ms) => {
+                    model_filter(p, axis, spec, Objective::Rate, Some(lag_ms))?
+                }
                 _ => {
                     result.filters.extend(others.next());
                     continue;
@@ -334,7 +336,10 @@ fn model_filter(
     lag_ms: Option<f64>,
 ) -> anyhow::Result<ModelResponseFilter> {
     let design = |e: gyroaid_analysis::optimal::OptimalError| {
-        UsageError(format!("--filter {spec:?} on platform `{}`, axis {axis}: {e}", platform.name))
+        UsageError(format!(
+            "--filter {spec:?} on platform `{}`, axis {axis}: {e}",
+            platform.name
+        ))
     };
     let f = ModelFilter::for_platform(platform, axis, objective, None, true).map_err(design)?;
     let (mut settings, crossover_hz) = log_filter::model_settings(&f);

@@ -5,9 +5,7 @@
 
 use gyroaid_analysis::column_noise::{ColumnNoise, NoiseAnalysis, NoiseSettings};
 use gyroaid_analysis::delay::{AutoFrequency, DelayMeasurement, SignalDelay};
-use gyroaid_analysis::log_filter::{
-    AccelerationOrigin, AxisFiltered, FilteredLog, NoiseOrigin,
-};
+use gyroaid_analysis::log_filter::{AccelerationOrigin, AxisFiltered, FilteredLog, NoiseOrigin};
 use gyroaid_analysis::platform::NoiseSource;
 use gyroaid_analysis::tune::{AxisTune, QSource, Tuning};
 use serde::Serialize;
@@ -67,7 +65,11 @@ impl FilterResult {
             input: table.source.clone(),
             platform: platform.to_string(),
             kind: log.spec.clone(),
-            settings: log.axes.first().map(|a| a.filter.clone()).unwrap_or_default(),
+            settings: log
+                .axes
+                .first()
+                .map(|a| a.filter.clone())
+                .unwrap_or_default(),
             noise_source: log.noise.as_ref().map(describe_noise),
             acceleration_source: log.acceleration.as_ref().map(describe_acceleration),
             sample_rate_hz: log.sample_rate_hz,

@@ -731,3 +731,196 @@ pub fn physics_sentence(e: &ArrayEvaluation, a: &AxisEval) -> String {
 fn deg(v: f64) -> f64 {
     v * DEG_PER_RAD
 }
+
+/// The header of [`optimum_rows`].
+pub(crate) const OPTIMUM_HEADER: [&str; 8] = [
+    "estimator",
+    "level °/s/√Hz",
+    "rate error M1 °/s",
+    "2 Hz amplitude / delay",
+    "15 Hz amplitude / delay",
+    "15 Hz |D − 1|",
+    "LOS jitter µrad",
+    "fc at 45° Hz",
+];
+
+/// The comparison against the optimum as rows of cells, each metric beside its ratio to the
+/// causal optimum's (`×1.04`); shared by the terminal and the report.
+pub(crate) fn optimum_rows(
+    c: &gyroaid_analysis::optimal::comparison::Comparison,
+) -> Vec<[String; 8]> {
+    use gyroaid_core::units::DEG_PER_RAD;
+    c.rows
+        .iter()
+        .map(|r| {
+            let m = &r.metrics;
+            let sine = |i: usize| {
+                m.sines
+                    .get(i)
+                    .map(|s| {
+                        format!(
+                            "{:+.3} % / {:.4} ms",
+                            s.amplitude_error * 100.0,
+                            s.delay_s * 1e3
+                        )
+                    })
+                    .unwrap_or_else(|| "—".into())
+            };
+            let with = |v: Option<f64>, ratio: Option<f64>, d: usize| match (v, ratio) {
+                (Some(v), Some(x)) => format!("{v:.d$} (×{x:.2})"),
+                (Some(v), None) => format!("{v:.d$}"),
+                _ => "—".into(),
+            };
+            [
+                m.label.clone(),
+                with(
+                    Some(m.static_level_rad_s_rt_hz * DEG_PER_RAD),
+                    Some(r.static_level_vs_optimum),
+                    6,
+                ),
+                with(
+                    Some(m.rate_error_rms_rad_s * DEG_PER_RAD),
+                    Some(r.rate_error_vs_optimum),
+                    5,
+                ),
+                sine(0),
+                sine(1),
+                m.sines
+                    .get(1)
+                    .map(|s| format!("{:.2} %", s.vector_error * 100.0))
+                    .unwrap_or_else(|| "—".into()),
+                with(m.los_noise_jitter_urad, r.los_jitter_vs_optimum, 2),
+                with(m.crossover_hz, r.crossover_vs_optimum, 1),
+            ]
+        })
+        .collect()
+}
+
+/// The robustness lines: rate error under M1 with the bandwidths mis-stated.
+pub(crate) fn robustness_rows(
+    c: &gyroaid_analysis::optimal::comparison::Comparison,
+) -> Vec<[String; 4]> {
+    use gyroaid_core::units::DEG_PER_RAD;
+    c.robustness
+        .iter()
+        .map(|r| {
+            [
+                format!("×{}", r.gyro_bandwidth_ratio),
+                format!("×{}", r.accel_bandwidth_ratio),
+                format!("{:.4}", r.model_rate_error_rms_rad_s * DEG_PER_RAD),
+                format!("{:.4}", r.paper_rate_error_rms_rad_s * DEG_PER_RAD),
+            ]
+        })
+        .collect()
+}
+
+/// The paper's Fig. 10 question — does the accelerometer-aided filter make the line of sight
+/// steadier than the raw gyro? — answered from the loop comparison for the paper's filter and
+/// the model filters (first axis, same loop gain and at the highest 45° crossover).
+pub(crate) fn fig10_answer(stab: &gyroaid_analysis::stabilize::StabilizeReport) -> Vec<String> {
+    let find = |pred: &dyn Fn(&str) -> bool| {
+        stab.filters
+            .iter()
+            .find(|f| pred(&f.label))
+            .and_then(|f| f.axes.first())
+    };
+    let Some(raw) = find(&|l| l == "raw gyro") else {
+        return Vec::new();
+    };
+    let total = |a: &gyroaid_analysis::stabilize::FilterAxisResult| {
+        let j = |p: &gyroaid_analysis::stabilize::OperatingPoint| {
+            p.jitter_simulated
+                .as_ref()
+                .unwrap_or(&p.jitter_predicted)
+                .clone()
+        };
+        (
+            j(&a.same_gain),
+            a.max_crossover
+                .as_ref()
+                .map(|p| (p.analytic.crossover_hz, j(p))),
+        )
+    };
+    let (raw_same, raw_max) = total(raw);
+    let mut lines = Vec::new();
+    for (label, name) in [
+        ("Kalman, CF-1 class accelerometers", "the paper's filter"),
+        (
+            "model filter, objective los",
+            "the model filter (objective los)",
+        ),
+        (
+            "model filter, objective rate",
+            "the model filter (objective rate)",
+        ),
+    ] {
+        let Some(a) = find(&|l| l == label) else {
+            continue;
+        };
+        let (same, max) = total(a);
+        let mut line = format!(
+            "{name}: noise jitter at the same loop gain {:.1} µrad vs the raw gyro's {:.1} ({})",
+            same.noise_jitter_rms_urad,
+            raw_same.noise_jitter_rms_urad,
+            if same.noise_jitter_rms_urad <= raw_same.noise_jitter_rms_urad {
+                "steadier"
+            } else {
+                "worse"
+            }
+        );
+        if let (Some((fc, j)), Some((raw_fc, raw_j))) = (&max, &raw_max) {
+            line.push_str(&format!(
+                "; at its highest 45° crossover {fc:.1} Hz (raw gyro {raw_fc:.1} Hz) total jitter {:.1} µrad vs {:.1}",
+                j.total_jitter_rms_urad, raw_j.total_jitter_rms_urad
+            ));
+        }
+        lines.push(line);
+    }
+    lines
+}
+
+/// `gyroaid reproduce`'s comparison against the optimum and the Fig. 10 answer.
+pub fn optimum(
+    c: &gyroaid_analysis::optimal::comparison::Comparison,
+    stab: &gyroaid_analysis::stabilize::StabilizeReport,
+) -> String {
+    let rows = optimum_rows(c);
+    let mut widths: Vec<usize> = OPTIMUM_HEADER.iter().map(|h| h.chars().count()).collect();
+    for r in &rows {
+        for (w, cell) in widths.iter_mut().zip(r) {
+            *w = (*w).max(cell.chars().count());
+        }
+    }
+    let line = |cells: Vec<&str>| {
+        let mut s = String::from(" ");
+        for (c, w) in cells.iter().zip(&widths) {
+            let pad = w - c.chars().count();
+            s.push_str(&format!(" {c}{}", " ".repeat(pad)));
+        }
+        s.trim_end().to_string() + "\n"
+    };
+    let mut s = format!(
+        "\nEvery filter against the causal optimum, axis {} (analytic; ×: the ratio to the optimum's value)\n",
+        c.axis
+    );
+    s.push_str(&line(OPTIMUM_HEADER.to_vec()));
+    for r in &rows {
+        s.push_str(&line(r.iter().map(String::as_str).collect()));
+    }
+    s.push_str("\nBandwidths mis-stated (real / stated), rate error under M1, °/s:\n");
+    s.push_str("  gyro   accel  model filter  paper's filter\n");
+    for r in robustness_rows(c) {
+        s.push_str(&format!(
+            "  {:<6} {:<6} {:<13} {}\n",
+            r[0], r[1], r[2], r[3]
+        ));
+    }
+    let answer = fig10_answer(stab);
+    if !answer.is_empty() {
+        s.push_str("\nFig. 10 (LOS jitter, simulated loop):\n");
+        for a in answer {
+            s.push_str(&format!("  {a}\n"));
+        }
+    }
+    s
+}

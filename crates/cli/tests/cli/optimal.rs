@@ -102,7 +102,12 @@ fn s(p: &Path) -> String {
 /// error of the output against the true rate, °/s, and the JSON summary.
 fn m1_error(dir: &Path, log: &Path, filter: &[&str], column: &str) -> (f64, Value) {
     let out = dir.join(format!("{}.csv", column.replace(['[', ']', '/'], "_")));
-    let mut args = vec!["filter", log.to_str().unwrap(), "--out", out.to_str().unwrap()];
+    let mut args = vec![
+        "filter",
+        log.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ];
     args.extend_from_slice(filter);
     let summary = run(&args);
     let est = columns(&out, &[column]).remove(0);
@@ -136,7 +141,12 @@ fn rate_error_under_m1_is_within_5_percent_of_the_causal_optimum() {
         &["--filter", "optimal", "--objective", "rate"],
         "rate_optimal_x[deg/s]",
     );
-    let (paper, _) = m1_error(dir.path(), &log, &["--filter", "kalman"], "rate_kalman_x[deg/s]");
+    let (paper, _) = m1_error(
+        dir.path(),
+        &log,
+        &["--filter", "kalman"],
+        "rate_kalman_x[deg/s]",
+    );
     let sc = Scenario::new(&Platform::paper_default(), Axis::X).unwrap();
     let optimum = rate_optimum(&sc).unwrap().rate_error_rms_rad_s * DEG_PER_RAD;
     let analytic = summary["axes"][0]["settings"]["model_rate_std_deg_s"]
@@ -187,14 +197,7 @@ fn static_level_is_within_2_percent_of_the_paper_filter() {
     ]);
     let level = |filter: &str| {
         let out = dir.path().join(format!("{filter}.csv"));
-        let v = run(&[
-            "filter",
-            &s(&log),
-            "--filter",
-            filter,
-            "--out",
-            &s(&out),
-        ]);
+        let v = run(&["filter", &s(&log), "--filter", filter, "--out", &s(&out)]);
         v["axes"][0]["output_level_deg_s_rt_hz"].as_f64().unwrap()
     };
     let (model, paper) = (level("optimal"), level("kalman"));
@@ -240,14 +243,7 @@ fn sines_at_2_and_15_hz_within_half_a_percent_and_a_tenth_of_a_ms() {
             "--out",
             &s(&log),
         ]);
-        run(&[
-            "filter",
-            &s(&log),
-            "--filter",
-            "optimal",
-            "--out",
-            &s(&out),
-        ]);
+        run(&["filter", &s(&log), "--filter", "optimal", "--out", &s(&out)]);
         let truth = columns(&log, &["rate_true_x[deg/s]"]).remove(0);
         let est = columns(&out, &["rate_optimal_x[deg/s]"]).remove(0);
         let (gain, delay_s) = sine_fit(&truth, &est, freq);
@@ -311,7 +307,10 @@ fn stabilize_los_jitter_below_the_raw_gyro_and_crossover_above_45_hz() {
     // sensors' noise, so their ratio scatters less.
     assert!(s_los <= 1.02 * s_raw, "{s_los} vs {s_raw}");
     assert!(fc >= 45.0, "{fc}");
-    assert!((fc_measured / fc - 1.0).abs() < 0.02, "{fc_measured} vs {fc}");
+    assert!(
+        (fc_measured / fc - 1.0).abs() < 0.02,
+        "{fc_measured} vs {fc}"
+    );
 }
 
 #[test]
@@ -336,8 +335,11 @@ fn gyro_only_platform_runs_the_model_filter_and_says_so() {
         text.find("[[accelerometer]]").unwrap(),
         text.find("[filter]").unwrap(),
     );
-    let edited = format!("{}{}", &text[..from], &text[to..])
-        .replacen("kind = \"kalman\"", "kind = \"optimal\"", 1);
+    let edited = format!("{}{}", &text[..from], &text[to..]).replacen(
+        "kind = \"kalman\"",
+        "kind = \"optimal\"",
+        1,
+    );
     std::fs::write(&platform, edited).unwrap();
     let log = dir.path().join("sine.csv");
     run(&[
@@ -403,14 +405,7 @@ fn gyro_only_platform_runs_the_model_filter_and_says_so() {
 fn filter_specs_and_settings_in_the_summary() {
     let dir = tempfile::tempdir().unwrap();
     let log = dir.path().join("static.csv");
-    run(&[
-        "simulate",
-        "--static",
-        "--duration",
-        "4",
-        "--out",
-        &s(&log),
-    ]);
+    run(&["simulate", "--static", "--duration", "4", "--out", &s(&log)]);
     let out = dir.path().join("o.csv");
     let text = gyroaid()
         .args([
@@ -443,17 +438,31 @@ fn filter_specs_and_settings_in_the_summary() {
     assert_eq!(v["axes"][0]["settings"]["cutoff_hz"], 30.0);
     assert_eq!(v["axes"][0]["settings"]["order"], 4);
     for (args, needle) in [
-        (vec!["--filter", "kalman", "--objective", "los"], "--objective is for"),
-        (vec!["--filter", "optimal", "--lag-ms", "20"], "--lag-ms is for"),
+        (
+            vec!["--filter", "kalman", "--objective", "los"],
+            "--objective is for",
+        ),
+        (
+            vec!["--filter", "optimal", "--lag-ms", "20"],
+            "--lag-ms is for",
+        ),
         (
             vec!["--filter", "optimal:los", "--objective", "rate"],
             "disagree",
         ),
         (vec!["--filter", "optimal:speed"], "objective"),
-        (vec!["--filter", "pt1:80,notch:220:40"], "chain stages with `+`"),
+        (
+            vec!["--filter", "pt1:80,notch:220:40"],
+            "chain stages with `+`",
+        ),
         (vec!["--filter", "kalman+pt1:80"], "not a gyro-only stage"),
     ] {
-        let mut a = vec!["filter", log.to_str().unwrap(), "--out", out.to_str().unwrap()];
+        let mut a = vec![
+            "filter",
+            log.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ];
         a.extend(args.iter().copied());
         let o = gyroaid().args(&a).output().unwrap();
         let err = String::from_utf8_lossy(&o.stderr);

@@ -1,5 +1,6 @@
 //! The report of `gyroaid reproduce`: the paper's experiments beside its numbers.
 
+use gyroaid_analysis::optimal::comparison::Comparison;
 use gyroaid_analysis::reproduce::{self, Reproduction};
 use gyroaid_analysis::stabilize::StabilizeReport;
 
@@ -7,7 +8,12 @@ use crate::report::{Axis, Cell, Dash, Density, Figure, Marker, Report, Series, T
 
 /// `gyroaid reproduce`'s report, from the result models only: the paper's experiments and
 /// the stabilization loop of Fig. 10.
-pub fn reproduce(r: &Reproduction, stab: &StabilizeReport, command_line: &[String]) -> Report {
+pub fn reproduce(
+    r: &Reproduction,
+    stab: &StabilizeReport,
+    optimum: &Comparison,
+    command_line: &[String],
+) -> Report {
     let mut report = Report::new("Reproduction of Lin et al. (2011)");
     report.subtitle(format!(
         "Accelerometer-aided Kalman filtering of a rate gyro, on the simulated platform `{}` at {} Hz",
@@ -34,7 +40,39 @@ pub fn reproduce(r: &Reproduction, stab: &StabilizeReport, command_line: &[Strin
     faults(&mut report, r);
     differences(&mut report, r);
     super::stabilize::stabilize_section(&mut report, stab);
+    optimum_section(&mut report, optimum, stab);
     report
+}
+
+/// Every filter against the causal optimum, the ±20 % bandwidth robustness, and the Fig. 10
+/// question answered with the model filters.
+fn optimum_section(report: &mut Report, c: &Comparison, stab: &StabilizeReport) {
+    use crate::export::text::{OPTIMUM_HEADER, fig10_answer, optimum_rows, robustness_rows};
+    let s = report.section("Every filter against the optimum");
+    s.paragraph(format!(
+        "Analytic metrics on axis {} (exact frequency-domain integrals of each estimator; docs/optimal-filter.md). Beside each value its ratio to the causal optimum's. The paper's filter is the reproduction above, unchanged; the model filters carry the sensors' bandwidths and noise colour in their state.",
+        c.axis
+    ));
+    let mut t = Table::new("Filters against the causal optimum");
+    for h in OPTIMUM_HEADER {
+        t.column(h, "");
+    }
+    for row in optimum_rows(c) {
+        t.row(row.map(Cell::text));
+    }
+    s.table(t);
+    let mut t = Table::new("Rate error under M1 with the bandwidths mis-stated, °/s");
+    t.column("Gyro bandwidth", "real/stated")
+        .column("Accelerometer bandwidth", "real/stated")
+        .column("Model filter (rate)", "°/s")
+        .column("Paper's filter", "°/s");
+    for row in robustness_rows(c) {
+        t.row(row.map(Cell::text));
+    }
+    s.table(t);
+    for line in fig10_answer(stab) {
+        s.note(format!("Fig. 10: {line}."));
+    }
 }
 
 /// The summary: the noise levels and the Kalman lead beside the paper's.
