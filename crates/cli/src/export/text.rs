@@ -829,10 +829,7 @@ pub(crate) fn fig10_answer(stab: &gyroaid_analysis::stabilize::StabilizeReport) 
     };
     let total = |a: &gyroaid_analysis::stabilize::FilterAxisResult| {
         let j = |p: &gyroaid_analysis::stabilize::OperatingPoint| {
-            p.jitter_simulated
-                .as_ref()
-                .unwrap_or(&p.jitter_predicted)
-                .clone()
+            p.jitter_simulated.unwrap_or(p.jitter_predicted)
         };
         (
             j(&a.same_gain),
