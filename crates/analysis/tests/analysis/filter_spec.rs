@@ -126,6 +126,33 @@ fn built_chain_is_the_core_filters_in_series() {
 }
 
 #[test]
+fn model_filters_take_an_objective_and_a_lag() {
+    use gyroaid_analysis::optimal::Objective;
+    assert_eq!(
+        parse("optimal:LOS").unwrap().stages(),
+        [Stage::Optimal {
+            objective: Some(Objective::Los)
+        }]
+    );
+    assert_eq!(
+        parse("smoother:40ms").unwrap().stages(),
+        [Stage::Smoother { lag_ms: Some(40.0) }]
+    );
+    assert_eq!(parse("smoother:20").unwrap().to_string(), "smoother:20");
+    assert_eq!(parse("optimal:noise").unwrap().to_string(), "optimal:noise");
+    for (bad, needle) in [
+        ("optimal:speed", "objective"),
+        ("smoother:-3", "lag_ms"),
+        ("optimal:rate:1", "optimal or optimal:OBJECTIVE"),
+    ] {
+        let e = parse(bad).unwrap_err().to_string();
+        assert!(e.contains(needle), "{bad}: {e}");
+    }
+    assert!(!parse("optimal").unwrap().uses_acceleration());
+    assert!(parse("optimal").unwrap().stages()[0].is_model());
+}
+
+#[test]
 fn build_refuses_what_it_cannot_run() {
     let why = |s: &str, fs: f64| parse(s).unwrap().build_gyro(fs).unwrap_err().to_string();
     let m = why("pt1:80+notch:600:40", 1000.0);
@@ -134,6 +161,7 @@ fn build_refuses_what_it_cannot_run() {
         "{m}"
     );
     assert!(why("pt2:500", 1000.0).contains("Nyquist"));
-    assert!(why("optimal", 1000.0).contains("not available yet"));
+    assert!(why("optimal", 1000.0).contains("sensor models"));
+    assert!(why("pt1:80+smoother:40", 1000.0).contains("not in a chain"));
     assert!(why("kalman", 1000.0).contains("accelerometers"));
 }
