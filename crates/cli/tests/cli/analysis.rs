@@ -555,7 +555,7 @@ mod response {
             "--freqs",
             "2",
         ]);
-        assert_usage_error(&mut c, "give the order and the cutoff");
+        assert_usage_error(&mut c, "expected butterworth:ORDER:CUTOFF_HZ");
         let mut c = gyroaid();
         c.args([
             "response",

@@ -455,7 +455,7 @@ fn usage_errors_exit_2_and_write_nothing() {
                 "--out",
                 out_s,
             ],
-            "gyroaid: error: --alpha-column is for the Kalman filters; the filter is butterworth\n",
+            "gyroaid: error: --alpha-column is for the filters that fuse the angular acceleration (kalman, bias-aware, optimal, smoother); the filter is butterworth:2:20\n",
         ),
     ];
     for (args, expected) in cases {
