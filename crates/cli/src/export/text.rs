@@ -38,6 +38,13 @@ pub fn filter(r: &FilterResult) -> String {
     if let Some(a) = &r.acceleration_source {
         s.push_str(&format!("angular acceleration: {a}\n"));
     }
+    s.push_str(&format!("filter: {} (--filter {})\n", r.settings, r.kind));
+    for a in &r.axes {
+        let line = filter_settings_line(&a.settings, a.crossover_hz);
+        if !line.is_empty() {
+            s.push_str(&format!("  axis {}: {line}\n", a.axis));
+        }
+    }
     s.push_str(&format!(
         "  {:<5} {:<22} {:>9} {:>8} {:>8} {:>8} {:>8} {:>12} {:>12} {:>7}\n",
         "axis",
@@ -83,6 +90,66 @@ pub fn filter(r: &FilterResult) -> String {
     }
     s.push('\n');
     s
+}
+
+/// The values a filter ran with, in words and units (empty for the paper's filters, whose `K`
+/// and crossover are in the table).
+pub(crate) fn filter_settings_line(
+    u: &gyroaid_analysis::log_filter::FilterSettingsUsed,
+    crossover_hz: Option<f64>,
+) -> String {
+    let mut parts = Vec::new();
+    if let Some(o) = u.order {
+        parts.push(format!("order {o}"));
+    }
+    if let Some(fc) = u.cutoff_hz {
+        parts.push(format!(
+            "cutoff {fc} Hz (from {})",
+            u.cutoff_source.as_deref().unwrap_or("--filter")
+        ));
+    }
+    if let Some(o) = &u.objective {
+        parts.push(format!("objective {o}"));
+    }
+    if let (Some(n), Some(m)) = (u.states, u.measurements) {
+        parts.push(format!(
+            "{n} states, {}",
+            if m > 1 {
+                "gyro + angular acceleration"
+            } else {
+                "gyro alone"
+            }
+        ));
+    }
+    if let Some(j) = u.jerk_density_deg_s3_rt_hz {
+        parts.push(format!("jerk prior {j:.4} °/s³/√Hz"));
+    }
+    if let Some(s) = u.accel_noise_scale.filter(|s| *s != 1.0) {
+        parts.push(format!("accelerometer noise assumed ×{s:.3}"));
+    }
+    if let Some(g) = &u.rate_gains {
+        let g: Vec<String> = g.iter().map(|v| format!("{v:.5}")).collect();
+        parts.push(format!("rate gains [{}]", g.join(", ")));
+    }
+    if u.states.is_some() {
+        match crossover_hz {
+            Some(fc) => parts.push(format!("crossover (gyro path −3 dB) {fc:.2} Hz")),
+            None => parts.push("no crossover (gyro alone)".into()),
+        }
+    }
+    if let Some(l) = u.lag_ms {
+        parts.push(format!(
+            "lag {l} ms ({} samples)",
+            u.lag_samples.unwrap_or_default()
+        ));
+    }
+    if let Some(m) = u.multiply_adds_per_sample {
+        parts.push(format!("{m} multiply-adds/sample"));
+    }
+    if let Some(e) = u.model_rate_std_deg_s {
+        parts.push(format!("model's own rate error {e:.5} °/s"));
+    }
+    parts.join(", ")
 }
 
 /// `gyroaid tune`: `R` and `Q` per axis beside the specs, the whiteness check, the notes and
@@ -663,4 +730,194 @@ pub fn physics_sentence(e: &ArrayEvaluation, a: &AxisEval) -> String {
 /// rad → deg.
 fn deg(v: f64) -> f64 {
     v * DEG_PER_RAD
+}
+
+/// The header of [`optimum_rows`].
+pub(crate) const OPTIMUM_HEADER: [&str; 8] = [
+    "estimator",
+    "level °/s/√Hz",
+    "rate error M1 °/s",
+    "2 Hz amplitude / delay",
+    "15 Hz amplitude / delay",
+    "15 Hz |D − 1|",
+    "LOS jitter µrad",
+    "fc at 45° Hz",
+];
+
+/// The comparison against the optimum as rows of cells, each metric beside its ratio to the
+/// causal optimum's (`×1.04`); shared by the terminal and the report.
+pub(crate) fn optimum_rows(
+    c: &gyroaid_analysis::optimal::comparison::Comparison,
+) -> Vec<[String; 8]> {
+    use gyroaid_core::units::DEG_PER_RAD;
+    c.rows
+        .iter()
+        .map(|r| {
+            let m = &r.metrics;
+            let sine = |i: usize| {
+                m.sines
+                    .get(i)
+                    .map(|s| {
+                        format!(
+                            "{:+.3} % / {:.4} ms",
+                            s.amplitude_error * 100.0,
+                            s.delay_s * 1e3
+                        )
+                    })
+                    .unwrap_or_else(|| "—".into())
+            };
+            let with = |v: Option<f64>, ratio: Option<f64>, d: usize| match (v, ratio) {
+                (Some(v), Some(x)) => format!("{v:.d$} (×{x:.2})"),
+                (Some(v), None) => format!("{v:.d$}"),
+                _ => "—".into(),
+            };
+            [
+                m.label.clone(),
+                with(
+                    Some(m.static_level_rad_s_rt_hz * DEG_PER_RAD),
+                    Some(r.static_level_vs_optimum),
+                    6,
+                ),
+                with(
+                    Some(m.rate_error_rms_rad_s * DEG_PER_RAD),
+                    Some(r.rate_error_vs_optimum),
+                    5,
+                ),
+                sine(0),
+                sine(1),
+                m.sines
+                    .get(1)
+                    .map(|s| format!("{:.2} %", s.vector_error * 100.0))
+                    .unwrap_or_else(|| "—".into()),
+                with(m.los_noise_jitter_urad, r.los_jitter_vs_optimum, 2),
+                with(m.crossover_hz, r.crossover_vs_optimum, 1),
+            ]
+        })
+        .collect()
+}
+
+/// The robustness lines: rate error under M1 with the bandwidths mis-stated.
+pub(crate) fn robustness_rows(
+    c: &gyroaid_analysis::optimal::comparison::Comparison,
+) -> Vec<[String; 4]> {
+    use gyroaid_core::units::DEG_PER_RAD;
+    c.robustness
+        .iter()
+        .map(|r| {
+            [
+                format!("×{}", r.gyro_bandwidth_ratio),
+                format!("×{}", r.accel_bandwidth_ratio),
+                format!("{:.4}", r.model_rate_error_rms_rad_s * DEG_PER_RAD),
+                format!("{:.4}", r.paper_rate_error_rms_rad_s * DEG_PER_RAD),
+            ]
+        })
+        .collect()
+}
+
+/// The paper's Fig. 10 question — does the accelerometer-aided filter make the line of sight
+/// steadier than the raw gyro? — answered from the loop comparison for the paper's filter and
+/// the model filters (first axis, same loop gain and at the highest 45° crossover).
+pub(crate) fn fig10_answer(stab: &gyroaid_analysis::stabilize::StabilizeReport) -> Vec<String> {
+    let find = |pred: &dyn Fn(&str) -> bool| {
+        stab.filters
+            .iter()
+            .find(|f| pred(&f.label))
+            .and_then(|f| f.axes.first())
+    };
+    let Some(raw) = find(&|l| l == "raw gyro") else {
+        return Vec::new();
+    };
+    let total = |a: &gyroaid_analysis::stabilize::FilterAxisResult| {
+        let j = |p: &gyroaid_analysis::stabilize::OperatingPoint| {
+            p.jitter_simulated.unwrap_or(p.jitter_predicted)
+        };
+        (
+            j(&a.same_gain),
+            a.max_crossover
+                .as_ref()
+                .map(|p| (p.analytic.crossover_hz, j(p))),
+        )
+    };
+    let (raw_same, raw_max) = total(raw);
+    let mut lines = Vec::new();
+    for (label, name) in [
+        ("Kalman, CF-1 class accelerometers", "the paper's filter"),
+        (
+            "model filter, objective los",
+            "the model filter (objective los)",
+        ),
+        (
+            "model filter, objective rate",
+            "the model filter (objective rate)",
+        ),
+    ] {
+        let Some(a) = find(&|l| l == label) else {
+            continue;
+        };
+        let (same, max) = total(a);
+        let mut line = format!(
+            "{name}: noise jitter at the same loop gain {:.1} µrad vs the raw gyro's {:.1} ({})",
+            same.noise_jitter_rms_urad,
+            raw_same.noise_jitter_rms_urad,
+            if same.noise_jitter_rms_urad <= raw_same.noise_jitter_rms_urad {
+                "steadier"
+            } else {
+                "worse"
+            }
+        );
+        if let (Some((fc, j)), Some((raw_fc, raw_j))) = (&max, &raw_max) {
+            line.push_str(&format!(
+                "; at its highest 45° crossover {fc:.1} Hz (raw gyro {raw_fc:.1} Hz) total jitter {:.1} µrad vs {:.1}",
+                j.total_jitter_rms_urad, raw_j.total_jitter_rms_urad
+            ));
+        }
+        lines.push(line);
+    }
+    lines
+}
+
+/// `gyroaid reproduce`'s comparison against the optimum and the Fig. 10 answer.
+pub fn optimum(
+    c: &gyroaid_analysis::optimal::comparison::Comparison,
+    stab: &gyroaid_analysis::stabilize::StabilizeReport,
+) -> String {
+    let rows = optimum_rows(c);
+    let mut widths: Vec<usize> = OPTIMUM_HEADER.iter().map(|h| h.chars().count()).collect();
+    for r in &rows {
+        for (w, cell) in widths.iter_mut().zip(r) {
+            *w = (*w).max(cell.chars().count());
+        }
+    }
+    let line = |cells: Vec<&str>| {
+        let mut s = String::from(" ");
+        for (c, w) in cells.iter().zip(&widths) {
+            let pad = w - c.chars().count();
+            s.push_str(&format!(" {c}{}", " ".repeat(pad)));
+        }
+        s.trim_end().to_string() + "\n"
+    };
+    let mut s = format!(
+        "\nEvery filter against the causal optimum, axis {} (analytic; ×: the ratio to the optimum's value)\n",
+        c.axis
+    );
+    s.push_str(&line(OPTIMUM_HEADER.to_vec()));
+    for r in &rows {
+        s.push_str(&line(r.iter().map(String::as_str).collect()));
+    }
+    s.push_str("\nBandwidths mis-stated (real / stated), rate error under M1, °/s:\n");
+    s.push_str("  gyro   accel  model filter  paper's filter\n");
+    for r in robustness_rows(c) {
+        s.push_str(&format!(
+            "  {:<6} {:<6} {:<13} {}\n",
+            r[0], r[1], r[2], r[3]
+        ));
+    }
+    let answer = fig10_answer(stab);
+    if !answer.is_empty() {
+        s.push_str("\nFig. 10 (LOS jitter, simulated loop):\n");
+        for a in answer {
+            s.push_str(&format!("  {a}\n"));
+        }
+    }
+    s
 }
