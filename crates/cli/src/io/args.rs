@@ -5,7 +5,7 @@
 use super::exit::UsageError;
 use super::flight::FlightChoice;
 use gyroaid_logs::csv::time::{DuplicatePolicy, GapPolicy, IrregularPolicy, TimePolicy};
-use gyroaid_logs::csv::{ReadOptions, TimeSource};
+use gyroaid_logs::csv::{ReadOptions, TimeSource, num};
 
 /// How to read the input log.
 #[derive(clap::Args, Clone, Debug, PartialEq)]
@@ -83,14 +83,15 @@ impl ReadArgs {
         if !(self.rate_tolerance.is_finite() && (0.0..50.0).contains(&self.rate_tolerance)) {
             return Err(UsageError(format!(
                 "--rate-tolerance must be in [0, 50) percent, found {}",
-                self.rate_tolerance
+                num(self.rate_tolerance)
             )));
         }
         if let Some(rate) = self.rate
             && !(rate.is_finite() && rate > 0.0)
         {
             return Err(UsageError(format!(
-                "--rate must be a positive number of Hz, found {rate}"
+                "--rate must be a positive number of Hz, found {}",
+                num(rate)
             )));
         }
         let time = match (&self.time, self.ignore_time) {

@@ -15,6 +15,7 @@ use gyroaid_logs::csv::time::{GapPolicy, IrregularPolicy, TimePolicy, TimeReport
 use gyroaid_logs::csv::units::{Quantity, Unit};
 use gyroaid_logs::csv::{
     self, ColumnRequest, Input, InputError, OpenTable, ReadOptions, Table, TimeAxis, TimeSource,
+    num,
 };
 
 use super::args::{ReadArgs, WindowArgs};
@@ -399,7 +400,12 @@ impl WindowArgs {
         let from = self.from.unwrap_or(f64::NEG_INFINITY);
         let to = self.to.unwrap_or(f64::INFINITY);
         if from.is_nan() || to.is_nan() || from >= to {
-            return Err(UsageError(format!("--from {from} s must lie before --to {to} s")).into());
+            return Err(UsageError(format!(
+                "--from {} s must lie before --to {} s",
+                num(from),
+                num(to)
+            ))
+            .into());
         }
         let start = times
             .iter()
@@ -412,7 +418,9 @@ impl WindowArgs {
             .unwrap_or(0);
         if end <= start + 1 {
             return Err(UsageError(format!(
-                "--from {from} s / --to {to} s leave no samples of the {:.3} s record",
+                "--from {} s / --to {} s leave no samples of the {:.3} s record",
+                num(from),
+                num(to),
                 table.duration_s()
             ))
             .into());

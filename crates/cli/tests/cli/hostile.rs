@@ -642,3 +642,83 @@ fn duplicate_columns_are_refused() {
     assert_refused(&o, "--columns names \"gyro_x\" twice (entries 1 and 3)");
     assert_eq!(names(tmp.path()), vec!["s.csv"]);
 }
+
+/// Issue 17 items 10–12: what a message echoes of the input is escaped and capped, and the
+/// numbers it prints are readable.
+fn noise_err(dir: &Path, file: &str, extra: &[&str]) -> String {
+    let mut args = vec!["noise", file, "--columns", "x"];
+    args.extend(extra);
+    let o = run_in(dir, &args);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    stderr(&o)
+}
+
+#[test]
+fn messages_escape_control_bytes_of_the_input() {
+    let tmp = tempfile::tempdir().unwrap();
+    let mut bytes = b"t[s],x[deg/s]\n0,1\n0.01,\x1b]0;pwned\x07\x1b[2J\xff\n".to_vec();
+    fs::write(tmp.path().join("esc.csv"), &bytes).unwrap();
+    let err = noise_err(tmp.path(), "esc.csv", &[]);
+    assert!(!err.contains('\u{1b}') && !err.contains('\u{7}'), "{err:?}");
+    assert!(err.contains("\\u{1b}]0;pwned\\u{7}"), "{err}");
+    // Valid UTF-8, so "not a number", quoted with escapes too; and an escape in a header.
+    bytes = b"t[s],x[deg/s],\x1b[31mred\n0,1,2\n0.01,\x1b[2J,3\n".to_vec();
+    fs::write(tmp.path().join("esc2.csv"), &bytes).unwrap();
+    let err = noise_err(tmp.path(), "esc2.csv", &[]);
+    assert!(!err.contains('\u{1b}'), "{err:?}");
+    let err = noise_err(tmp.path(), "esc2.csv", &["--columns", "y"]);
+    assert!(!err.contains('\u{1b}'), "{err:?}");
+}
+
+#[test]
+fn messages_cap_what_they_echo_and_count_the_rest() {
+    let tmp = tempfile::tempdir().unwrap();
+    // A 4 MB cell (the cap does not depend on the size; 100 MB gave 100 MB of stderr).
+    let mut text = String::from("t[s],x[deg/s]\n0,1\n0.01,");
+    text.push_str(&"a".repeat(4 << 20));
+    text.push('\n');
+    fs::write(tmp.path().join("cell.csv"), text).unwrap();
+    let err = noise_err(tmp.path(), "cell.csv", &[]);
+    assert!(err.len() < 1000, "{} bytes", err.len());
+    assert!(
+        err.contains(&format!("({} more bytes)", (4 << 20) - 200)),
+        "{err}"
+    );
+    // A 100 000-column header without the column asked for.
+    let header: Vec<String> = (0..100_000).map(|i| format!("c{i}")).collect();
+    let row = vec!["0"; 100_000].join(",");
+    fs::write(
+        tmp.path().join("wide.csv"),
+        format!("t[s],{}\n0,{row}\n1,{row}\n", header.join(",")),
+    )
+    .unwrap();
+    let err = noise_err(tmp.path(), "wide.csv", &[]);
+    assert!(err.len() < 2000, "{} bytes", err.len());
+    assert!(err.contains("... and 99977 more"), "{err}");
+}
+
+#[test]
+fn cr_only_line_ends_are_named() {
+    let tmp = tempfile::tempdir().unwrap();
+    fs::write(tmp.path().join("mac.csv"), "t[s],x[deg/s]\r0,1\r0.01,2\r").unwrap();
+    let err = noise_err(tmp.path(), "mac.csv", &[]);
+    assert!(err.contains("CR-only"), "{err}");
+}
+
+#[test]
+fn a_zero_rate_tolerance_shows_the_steps_apart_and_huge_numbers_stay_short() {
+    let tmp = tempfile::tempdir().unwrap();
+    // Decimal stamps 0.00125·i: their steps differ from 0.00125 s by an ulp or so.
+    let mut text = String::from("t[s],x[deg/s]\n");
+    for i in 0..64 {
+        text.push_str(&format!("{},{}\n", i as f64 * 0.00125, i % 3));
+    }
+    fs::write(tmp.path().join("t.csv"), text).unwrap();
+    let err = noise_err(tmp.path(), "t.csv", &["--rate-tolerance", "0"]);
+    let tail = err.split("expected a step of ").nth(1).expect(&err);
+    let (expected, rest) = tail.split_once(" s ± 0%, found ").expect(&err);
+    let found = rest.split(' ').next().unwrap();
+    assert_ne!(expected, found, "{err}");
+    let err = noise_err(tmp.path(), "t.csv", &["--rate-tolerance", "1e300"]);
+    assert!(err.contains("found 1e300") && err.len() < 300, "{err}");
+}

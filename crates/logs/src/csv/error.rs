@@ -52,12 +52,51 @@ impl fmt::Display for Location {
         if self.line > 0 {
             write!(f, ":{}", self.line)?;
             if let Some((column, header)) = &self.column {
-                write!(f, ":{column} ({header})")?;
+                write!(f, ":{column} ({})", shown(header))?;
             }
         } else if let Some((column, header)) = &self.column {
-            write!(f, ": column {column} ({header})")?;
+            write!(f, ": column {column} ({})", shown(header))?;
         }
         Ok(())
+    }
+}
+
+/// A header cell as a location shows it: control characters escaped (no input reaches a
+/// terminal as a control sequence), at most 200 bytes, then a count of the rest.
+fn shown(header: &str) -> String {
+    let mut out = String::new();
+    for (i, ch) in header.char_indices() {
+        if i >= 200 {
+            out.push_str(&format!("... ({} more bytes)", header.len() - i));
+            break;
+        }
+        if ch.is_control() {
+            out.extend(ch.escape_default());
+        } else {
+            out.push(ch);
+        }
+    }
+    out
+}
+
+/// Two numbers for a message that says they differ: 9 significant digits, or as many as it
+/// takes to tell them apart (a step off by an ulp under `--rate-tolerance 0`).
+fn apart(a: f64, b: f64) -> (String, String) {
+    if sig(a) != sig(b) {
+        (num(sig(a)), num(sig(b)))
+    } else {
+        (num(a), num(b))
+    }
+}
+
+/// A number as a message shows it: plain decimals in the usual range, else scientific
+/// notation (never the 300 digits of `1e300` written out).
+pub fn num(x: f64) -> String {
+    let ax = x.abs();
+    if x == 0.0 || !x.is_finite() || (1e-5..1e15).contains(&ax) {
+        format!("{x}")
+    } else {
+        format!("{x:e}")
     }
 }
 
@@ -212,7 +251,7 @@ pub enum InputError {
         looked_for: &'static str,
     },
     /// A time stamp smaller than the one before.
-    #[error("{at}: time goes backwards: expected a time after {} s, found {} s", sig(*.previous_s), sig(*.found_s))]
+    #[error("{at}: time goes backwards: expected a time after {} s, found {} s", num(sig(*.previous_s)), num(sig(*.found_s)))]
     DecreasingTime {
         /// The cell.
         at: Location,
@@ -223,7 +262,7 @@ pub enum InputError {
     },
     /// A repeated time stamp, refused by the options or with values that differ from the
     /// previous row (so it is no mere duplicated row).
-    #[error("{at}: duplicated time stamp {} s {why}", sig(*.time_s))]
+    #[error("{at}: duplicated time stamp {} s {why}", num(sig(*.time_s)))]
     DuplicateTime {
         /// The cell.
         at: Location,
@@ -237,7 +276,7 @@ pub enum InputError {
         "{at}: gap in the time stamps: expected a step of {} s, found {} s after {} s (about \
          {missing} missing samples); {count} gaps in all; fill them with missing (NaN) samples or \
          keep them (--gaps fill|keep)",
-        sig(*.nominal_dt_s), sig(*.dt_s), sig(*.previous_s)
+        num(sig(*.nominal_dt_s)), num(sig(*.dt_s)), num(sig(*.previous_s))
     )]
     Gap {
         /// The cell after the gap.
@@ -258,7 +297,7 @@ pub enum InputError {
         "{at}: irregular sample rate: expected a step of {} s ± {}%, found {} s; {count} \
          irregular steps in all; accept them or widen the tolerance (--irregular accept, \
          --rate-tolerance PERCENT)",
-        sig(*.nominal_dt_s), sig(*.tolerance_percent), sig(*.dt_s)
+        apart(*.nominal_dt_s, *.dt_s).0, sig(*.tolerance_percent), apart(*.nominal_dt_s, *.dt_s).1
     )]
     IrregularRate {
         /// The cell after the irregular step.
@@ -276,7 +315,7 @@ pub enum InputError {
     #[error(
         "{at}: the time column states no unit, and read as seconds its median step \
          is {} s; it looks like a clock in {unit}: state the unit ({suggestion}), or [s] if \
-         the steps really are seconds", sig(*.step)
+         the steps really are seconds", num(sig(*.step))
     )]
     UnstatedTimeUnit {
         /// The file and the time column.

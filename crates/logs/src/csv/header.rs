@@ -6,7 +6,12 @@ use std::io::Read;
 use super::options::{
     BLOCK_BYTES, ColumnRequest, KNOWN_UNITS, ReadOptions, TIME_COLUMN_NAMES, TimeSource,
 };
-use super::scan::{Blocks, bytecount, count_fields, escape_bytes, first_content_line, trim_cr};
+use super::scan::{
+    Blocks, bytecount, count_fields, echo_text, escape_bytes, first_content_line, trim_cr,
+};
+
+/// How many columns a "no column named" message lists before it counts the rest.
+const COLUMN_LIST_CAP: usize = 24;
 use crate::csv::error::{InputError, Location};
 use crate::csv::units::{Quantity, Unit, UnitSuffix, split_name_unit};
 
@@ -30,6 +35,15 @@ pub(super) fn read_header<R: Read>(
             Some((skipped, start, end, next)) if end < source.buf.len() || source.eof => {
                 let header_line = consumed_lines + skipped + 1;
                 let line = trim_cr(&source.buf[start..end]);
+                if let Some(cr) = memchr::memchr(b'\r', line) {
+                    return Err(InputError::BadOption {
+                        at: Location::line(name, header_line),
+                        message: format!(
+                            "a carriage return (CR) inside the first line, at byte {}: the line ends look CR-only (classic Mac OS); convert them to LF or CRLF (e.g. tr '\\r' '\\n')",
+                            cr + 1
+                        ),
+                    });
+                }
                 let fields = if options.has_header {
                     let fields = parse_header(name, header_line, line, options.delimiter)?;
                     source.buf.drain(..next);
@@ -167,11 +181,18 @@ pub(super) fn resolve(
 ) -> Result<Resolved, InputError> {
     let field = match matching_fields(fields, request)[..] {
         [] => {
-            let available = fields
+            let mut available = fields
                 .iter()
-                .map(|f| format!("{:?}", f.header))
+                .take(COLUMN_LIST_CAP)
+                .map(|f| format!("{:?}", echo_text(&f.header)))
                 .collect::<Vec<_>>()
                 .join(", ");
+            if fields.len() > COLUMN_LIST_CAP {
+                available.push_str(&format!(
+                    ", ... and {} more",
+                    fields.len() - COLUMN_LIST_CAP
+                ));
+            }
             return Err(InputError::MissingColumn {
                 at: Location::line(name, header_line),
                 requested: request.spec.clone(),

@@ -52,7 +52,7 @@ pub use options::{
     TimeSource,
 };
 
-pub use error::{InputError, Location};
+pub use error::{InputError, Location, num};
 use header::HeaderField;
 use scan::Blocks;
 pub use stamps::time_defect_error;
@@ -251,8 +251,7 @@ impl<R: Read + Send> CsvReader<R> {
     /// The header cell of the column the time will be read from, when it is there (the
     /// options' time column, or a `t`/`time` column).
     pub fn time_header(&self) -> Option<String> {
-        let request =
-            header::time_request(&self.name, 1, &self.fields, &self.options).ok()??;
+        let request = header::time_request(&self.name, 1, &self.fields, &self.options).ok()??;
         let field = *header::matching_fields(&self.fields, &request).first()?;
         Some(self.fields[field].header.clone())
     }
@@ -344,14 +343,15 @@ fn validate_options(name: &str, options: &ReadOptions) -> Result<(), InputError>
         && !(rate.is_finite() && rate > 0.0)
     {
         return Err(bad(format!(
-            "the sample rate must be a positive number of Hz, found {rate}"
+            "the sample rate must be a positive number of Hz, found {}",
+            num(rate)
         )));
     }
     let tol = options.time_policy.rate_tolerance;
     if !(tol.is_finite() && (0.0..0.5).contains(&tol)) {
         return Err(bad(format!(
             "the rate tolerance must be in [0, 50) %, found {} %",
-            100.0 * tol
+            num(100.0 * tol)
         )));
     }
     if options.comment == Some(d) {

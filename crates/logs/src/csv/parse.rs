@@ -9,8 +9,8 @@ use rayon::prelude::*;
 use super::header::{HeaderField, Layout, NO_SLOT, Plan, delimiter_name};
 use super::options::BLOCK_BYTES;
 use super::scan::{
-    Blocks, LineMap, bytecount, count_fields, escape_bytes, fill_into, is_blank, skip_spaces,
-    split_at_newlines, trim_cr,
+    Blocks, LineMap, bytecount, count_fields, echo_text, escape_bytes, fill_into, is_blank,
+    skip_spaces, split_at_newlines, trim_cr,
 };
 use crate::csv::error::{InputError, Location};
 
@@ -406,11 +406,11 @@ fn chunk_error(
                 },
                 (Ok(found), CellProblem::NotANumber) => InputError::NotANumber {
                     at,
-                    found: found.to_string(),
+                    found: echo_text(found),
                 },
                 (Ok(found), CellProblem::NonFinite) => InputError::NonFinite {
                     at,
-                    found: found.to_string(),
+                    found: echo_text(found),
                 },
             }
         }

@@ -115,15 +115,44 @@ pub(super) fn count_fields(line: &[u8], delimiter: u8) -> usize {
 }
 
 /// Non-UTF-8 bytes shown as `\xNN`, the rest as text.
+/// How many bytes of an input a message echoes; the rest is counted.
+pub(super) const ECHO_BYTES: usize = 200;
+
+/// Input bytes as a message shows them: bytes that are not UTF-8 as `\xNN`, control
+/// characters (ESC, BEL, CR, ...) escaped so that no input reaches the terminal as a control
+/// sequence, and at most [`ECHO_BYTES`] of them, with a count of the rest.
 pub(super) fn escape_bytes(bytes: &[u8]) -> String {
+    let (shown, rest) = bytes.split_at(bytes.len().min(ECHO_BYTES));
     let mut out = String::new();
-    for chunk in bytes.utf8_chunks() {
-        out.push_str(chunk.valid());
+    for chunk in shown.utf8_chunks() {
+        for ch in chunk.valid().chars() {
+            if ch.is_control() {
+                out.extend(ch.escape_default());
+            } else {
+                out.push(ch);
+            }
+        }
         for b in chunk.invalid() {
             out.push_str(&format!("\\x{b:02X}"));
         }
     }
+    if !rest.is_empty() {
+        out.push_str(&format!("... ({} more bytes)", rest.len()));
+    }
     out
+}
+
+/// A cell's text for a message (quoted with `{:?}`, which escapes control characters): at
+/// most [`ECHO_BYTES`] bytes, then a count of the rest.
+pub(super) fn echo_text(text: &str) -> String {
+    if text.len() <= ECHO_BYTES {
+        return text.to_string();
+    }
+    let mut end = ECHO_BYTES;
+    while !text.is_char_boundary(end) {
+        end -= 1;
+    }
+    format!("{}... ({} more bytes)", &text[..end], text.len() - end)
 }
 
 pub(super) fn split_at_newlines(block: &[u8], n: usize) -> Vec<&[u8]> {
