@@ -123,6 +123,7 @@ fn read_csv<'py>(
             open.read(&requests)
         })
         .map_err(value_error)?;
+    let time_s = table.times_s();
     let columns = PyDict::new(py);
     let units = PyDict::new(py);
     for c in table.columns {
@@ -138,7 +139,7 @@ fn read_csv<'py>(
     }
     let d = PyDict::new(py);
     d.set_item("source", table.source)?;
-    d.set_item("time_s", array(py, table.times_s()))?;
+    d.set_item("time_s", array(py, time_s))?;
     d.set_item("columns", columns)?;
     d.set_item("units", units)?;
     d.set_item("damage", table.time_report.summary(&options.time_policy))?;
