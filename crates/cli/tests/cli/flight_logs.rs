@@ -23,8 +23,15 @@ fn bbl() -> Option<(PathBuf, PathBuf)> {
 }
 
 /// The command's terminal output without its first line (which names the input).
+/// Runs in a temporary folder: `noise` without `--out` writes its default
+/// `gyroaid-out/` into the working folder, which must not be the source tree.
 fn run_text(args: &[&str]) -> String {
-    let out = gyroaid().args(args).output().unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let out = gyroaid()
+        .current_dir(dir.path())
+        .args(args)
+        .output()
+        .unwrap();
     let stdout = String::from_utf8_lossy(&out.stdout).into_owned();
     assert!(
         out.status.success(),
@@ -57,7 +64,13 @@ fn noise_of_a_ulog_equals_noise_of_its_csv_export() {
     assert!(from_ulog.contains("gyro_rad[2]"), "{from_ulog}");
     assert_eq!(from_ulog, run_text(&b));
     // The JSON says where the time came from and that nothing was skipped.
-    let out = gyroaid().arg("--json").args(&a).output().unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let out = gyroaid()
+        .current_dir(dir.path())
+        .arg("--json")
+        .args(&a)
+        .output()
+        .unwrap();
     let v = json(&out.stdout);
     let t = &v["time_report"];
     assert_eq!(t["rows_read"], 17070, "{t}");
@@ -134,6 +147,7 @@ fn a_cut_ulog_is_read_to_the_cut_and_says_so() {
     let cut = dir.path().join("cut.ulg");
     std::fs::write(&cut, &bytes[..bytes.len() * 2 / 3 + 7]).unwrap();
     let out = gyroaid()
+        .current_dir(dir.path())
         .args(["--json", "noise", s(&cut), "--columns", "gyro_rad[0]"])
         .args(["--gaps", "keep", "--irregular", "accept"])
         .output()
