@@ -9,9 +9,9 @@
 
 use std::path::PathBuf;
 
-use gyroaid_analysis::allan::TauSpec;
+use gyroaid_analysis::allan::{AllanKind, DataKind, TauSpec};
 use gyroaid_analysis::column_noise::{
-    self, ColumnNoiseError, Deviation, NamedRecord, NoiseConfig, Stage, default_nperseg,
+    self, ColumnNoiseError, NamedRecord, NoiseConfig, Stage, default_nperseg,
 };
 use gyroaid_analysis::psd::{Average, Detrend, Scaling, WelchConfig, Window};
 
@@ -22,27 +22,83 @@ use crate::io::Table;
 use crate::io::exit::UsageError;
 use crate::io::log::ColumnLogArgs;
 use crate::io::output::Outputs;
+use crate::io::units::Quantity;
 
-/// Which deviation of the Allan family `adev.csv` holds.
+/// An estimator of the Allan family (Stable32's and allantools' names).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
 pub enum KindArg {
+    /// Non-overlapping Allan deviation.
+    Adev,
     /// Overlapping Allan deviation (the IEEE-952 terms always come from it).
     Oadev,
     /// Modified Allan deviation.
     Mdev,
+    /// Time deviation τ·MDEV/√3, in the phase unit (° for rate data, s otherwise).
+    Tdev,
+    /// Non-overlapping Hadamard deviation.
+    Hdev,
     /// Overlapping Hadamard deviation (blind to a rate ramp).
     Ohdev,
-    /// Non-overlapping Allan deviation.
-    Adev,
+    /// Total deviation.
+    Totdev,
+    /// Modified total deviation.
+    Mtotdev,
+    /// Time total deviation, in the phase unit.
+    Ttotdev,
+    /// Hadamard total deviation.
+    Htotdev,
+    /// Theo1 (τ = 0.75·m·τ0, even m).
+    Theo1,
+    /// TheoBR: Theo1 with its bias removed against the record's Allan variance.
+    Theobr,
+    /// TheoH: OADEV below 20 % of the record length, TheoBR above.
+    Theoh,
+    /// RMS time-interval error, in the phase unit.
+    #[value(alias = "tierms")]
+    Tie,
+    /// Maximum time-interval error, in the phase unit.
+    Mtie,
 }
 
-impl From<KindArg> for Deviation {
-    fn from(k: KindArg) -> Deviation {
+impl From<KindArg> for AllanKind {
+    fn from(k: KindArg) -> AllanKind {
         match k {
-            KindArg::Oadev => Deviation::Oadev,
-            KindArg::Mdev => Deviation::Mdev,
-            KindArg::Ohdev => Deviation::Ohdev,
-            KindArg::Adev => Deviation::Adev,
+            KindArg::Adev => AllanKind::Allan,
+            KindArg::Oadev => AllanKind::Overlapping,
+            KindArg::Mdev => AllanKind::Modified,
+            KindArg::Tdev => AllanKind::Time,
+            KindArg::Hdev => AllanKind::Hadamard,
+            KindArg::Ohdev => AllanKind::OverlappingHadamard,
+            KindArg::Totdev => AllanKind::Total,
+            KindArg::Mtotdev => AllanKind::ModifiedTotal,
+            KindArg::Ttotdev => AllanKind::TimeTotal,
+            KindArg::Htotdev => AllanKind::HadamardTotal,
+            KindArg::Theo1 => AllanKind::Theo1,
+            KindArg::Theobr => AllanKind::TheoBr,
+            KindArg::Theoh => AllanKind::TheoH,
+            KindArg::Tie => AllanKind::TieRms,
+            KindArg::Mtie => AllanKind::Mtie,
+        }
+    }
+}
+
+/// What the columns hold.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum DataArg {
+    /// An angular rate (a gyro; deg/s when the header names no unit), one sample per τ0.
+    Rate,
+    /// Fractional frequency (dimensionless), one sample per τ0.
+    Frequency,
+    /// Phase: time error in s (or the header's time unit), one value per τ0.
+    Phase,
+}
+
+impl From<DataArg> for DataKind {
+    fn from(d: DataArg) -> DataKind {
+        match d {
+            DataArg::Rate => DataKind::Rate,
+            DataArg::Frequency => DataKind::Frequency,
+            DataArg::Phase => DataKind::Phase,
         }
     }
 }
@@ -89,11 +145,12 @@ pub enum AverageArg {
 pub struct Args {
     /// The log (CSV, `.gz`, or `-` for standard input).
     pub log: String,
-    /// Rate columns to analyse, comma-separated (`gyro_x,gyro_y` or `gyro_x[rad/s]`; deg/s
-    /// when the header names no unit).
+    /// Columns to analyse, comma-separated (`gyro_x,gyro_y` or `gyro_x[rad/s]`; rate data is
+    /// deg/s when the header names no unit; `1` for the first column of a file without header).
     #[arg(long, required = true, value_delimiter = ',', value_name = "COLUMNS")]
     pub columns: Vec<String>,
-    /// Output folder for psd.csv, adev.csv and results.json.
+    /// Output folder for psd.csv (rate data), adev.csv (the first --kind), KIND.csv (each
+    /// further kind) and results.json.
     #[arg(long, default_value = "gyroaid-out/noise", value_name = "DIR")]
     pub out: PathBuf,
     /// Also write an HTML report (PSD, Allan deviation with the terms, tables) to this file.
@@ -123,9 +180,13 @@ pub struct Args {
     /// comma-separated list of τ in seconds.
     #[arg(long, default_value = "octave", value_name = "SET")]
     pub taus: String,
-    /// The deviation written to adev.csv and plotted.
-    #[arg(long, value_enum, default_value_t = KindArg::Oadev)]
-    pub kind: KindArg,
+    /// The estimators, comma-separated (e.g. `oadev,mdev,tdev`); the first goes to adev.csv.
+    #[arg(long, value_enum, value_delimiter = ',', default_value = "oadev")]
+    pub kind: Vec<KindArg>,
+    /// What the columns hold: an angular rate (a gyro, with the IEEE-952 terms), fractional
+    /// frequency, or phase (time error, s); NIST SP 1065 / Stable32 conventions.
+    #[arg(long, value_enum, default_value_t = DataArg::Rate)]
+    pub data: DataArg,
     #[command(flatten)]
     /// How the log is read.
     pub input: ColumnLogArgs,
@@ -137,9 +198,14 @@ pub fn run(args: &Args, ctx: &Context) -> anyhow::Result<()> {
     let band = args.band.as_deref().map(parse_band).transpose()?;
     let taus = parse_taus(&args.taus)?;
     let progress = ctx.progress();
-    let table = args
-        .input
-        .read_rates(&args.log, &args.columns, progress.as_ref())?;
+    let data = DataKind::from(args.data);
+    let quantity = match data {
+        DataKind::Rate => Quantity::AngularRate,
+        _ => Quantity::Any,
+    };
+    let table =
+        args.input
+            .read_columns(&args.log, &args.columns, quantity, true, progress.as_ref())?;
     let config = config(args, &table, band, taus)?;
     let records: Vec<NamedRecord<'_>> = table
         .columns
@@ -147,7 +213,7 @@ pub fn run(args: &Args, ctx: &Context) -> anyhow::Result<()> {
         .map(|c| NamedRecord {
             column: &c.name,
             header: &c.header,
-            rate_rad_s: &c.values,
+            values: &c.values,
         })
         .collect();
     let analysis =
@@ -158,12 +224,19 @@ pub fn run(args: &Args, ctx: &Context) -> anyhow::Result<()> {
 
     let mut files = Outputs::new();
     let out = files.folder(&args.out)?;
-    csv::noise_psd(out, &result)?;
-    csv::noise_deviation(out, &result)?;
+    if data == DataKind::Rate {
+        csv::noise_psd(out, &result)?;
+    }
+    csv::noise_deviations(out, &result)?;
     out.write_json("results.json", &result)?;
     if let Some(path) = &args.report {
         let html = html::noise(&result, &ctx.command_line).render();
         files.write_bytes(path, html.as_bytes())?;
+    }
+    for c in &result.columns {
+        for w in &c.warnings {
+            ctx.say(&format!("warning: column {:?}: {w}", c.column));
+        }
     }
     let written = ctx.finish(files, &result, || text::noise(&result))?;
     ctx.say(&format!(
@@ -188,8 +261,9 @@ fn config(
 ) -> Result<NoiseConfig, UsageError> {
     let fs = table.sample_rate_hz;
     let n = table.len();
+    let rate = args.data == DataArg::Rate;
     let band = band.unwrap_or([0.05 * fs, 0.25 * fs]);
-    if band[1] > fs / 2.0 {
+    if rate && band[1] > fs / 2.0 {
         return Err(UsageError(format!(
             "--band {}:{} Hz reaches above the Nyquist frequency {} Hz",
             band[0],
@@ -198,7 +272,7 @@ fn config(
         )));
     }
     let nperseg = args.nperseg.unwrap_or_else(|| default_nperseg(n));
-    if nperseg < 2 || nperseg > n {
+    if rate && (nperseg < 2 || nperseg > n) {
         return Err(UsageError(format!(
             "--nperseg must be between 2 and the record length {n}, got {nperseg}"
         )));
@@ -236,17 +310,30 @@ fn config(
     Ok(NoiseConfig {
         welch,
         band_hz: band,
-        deviation: args.kind.into(),
+        data: args.data.into(),
+        kinds: kinds(&args.kind),
         taus,
         taus_label: args.taus.clone(),
     })
+}
+
+/// The estimators asked for, each once, in the order given.
+fn kinds(args: &[KindArg]) -> Vec<AllanKind> {
+    let mut v: Vec<AllanKind> = Vec::new();
+    for &k in args {
+        let k = AllanKind::from(k);
+        if !v.contains(&k) {
+            v.push(k);
+        }
+    }
+    v
 }
 
 /// A refused record as a usage error naming the column, with the flag that helps.
 fn column_error(e: ColumnNoiseError) -> UsageError {
     match &e {
         ColumnNoiseError::NonFinite { .. } => UsageError(format!(
-            "{e}; the noise analysis needs finite samples (with --gaps fill, missing samples are NaN; use --gaps keep)"
+            "{e}; no two successive samples are finite (NaN gaps are not bridged: the longest gap-free stretch is analysed)"
         )),
         ColumnNoiseError::Stage {
             column,

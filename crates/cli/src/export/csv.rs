@@ -62,57 +62,63 @@ fn ident(name: &str) -> String {
     s.trim_matches('_').to_string()
 }
 
-/// `gyroaid noise`'s `psd.csv`: `frequency[Hz]`, then `psd_<col>[deg^2/s^2/Hz]` and
-/// `asd_<col>[deg/s/rtHz]` per column.
+/// `gyroaid noise`'s `psd.csv` (rate data): `frequency[Hz]`, then `psd_<col>[deg^2/s^2/Hz]`
+/// and `asd_<col>[deg/s/rtHz]` per column.
 pub fn noise_psd(out: &mut OutputDir, r: &NoiseResult) -> Result<(), OutputError> {
-    let first = &r.columns[0].spectrum;
+    let Some(first) = r.columns[0].rate.as_ref().map(|g| &g.spectrum) else {
+        return Ok(());
+    };
     let mut headers = vec!["frequency[Hz]".to_string()];
     let mut cols: Vec<&[f64]> = vec![&first.frequency_hz];
     for c in &r.columns {
+        let Some(g) = &c.rate else { continue };
         headers.push(format!("psd_{}[deg^2/s^2/Hz]", ident(&c.column)));
-        cols.push(&c.spectrum.psd_deg2_s2_hz);
+        cols.push(&g.spectrum.psd_deg2_s2_hz);
         headers.push(format!("asd_{}[deg/s/rtHz]", ident(&c.column)));
-        cols.push(&c.spectrum.asd_deg_s_rt_hz);
+        cols.push(&g.spectrum.asd_deg_s_rt_hz);
     }
     out.write_columns("psd.csv", &headers, &cols)?;
     Ok(())
 }
 
-/// `gyroaid noise`'s `adev.csv`: `tau[s],m,n`, then per column the deviation, its interval
-/// and its EDF.
-pub fn noise_deviation(out: &mut OutputDir, r: &NoiseResult) -> Result<(), OutputError> {
-    let name = r.settings.kind.name();
-    let pts = &r.columns[0].deviation;
-    let tau: Vec<f64> = pts.iter().map(|p| p.tau_s).collect();
-    let m: Vec<f64> = pts.iter().map(|p| p.m as f64).collect();
-    let n: Vec<f64> = pts.iter().map(|p| p.n as f64).collect();
-    let mut owned: Vec<Vec<f64>> = Vec::new();
-    let mut headers = vec!["tau[s]".to_string(), "m".into(), "n".into()];
-    for c in &r.columns {
-        let id = ident(&c.column);
-        let nan = f64::NAN;
-        owned.push(c.deviation.iter().map(|p| p.deviation_deg_s).collect());
-        owned.push(
-            c.deviation
-                .iter()
-                .map(|p| p.ci_low_deg_s.unwrap_or(nan))
-                .collect(),
-        );
-        owned.push(
-            c.deviation
-                .iter()
-                .map(|p| p.ci_high_deg_s.unwrap_or(nan))
-                .collect(),
-        );
-        owned.push(c.deviation.iter().map(|p| p.edf.unwrap_or(nan)).collect());
-        headers.push(format!("{id}_{name}[deg/s]"));
-        headers.push(format!("{id}_ci_low[deg/s]"));
-        headers.push(format!("{id}_ci_high[deg/s]"));
-        headers.push(format!("{id}_edf"));
+/// `gyroaid noise`'s deviation files: the first estimator in `adev.csv`, each further one in
+/// `<kind>.csv`. Each: `tau[s],m,n`, then per column the deviation, its interval and its EDF
+/// (`<col>_<kind>[unit]`, `<col>_ci_low[unit]`, `<col>_ci_high[unit]`, `<col>_edf`; unit `1`
+/// is a fractional frequency). The columns share one record, so one τ set.
+pub fn noise_deviations(out: &mut OutputDir, r: &NoiseResult) -> Result<(), OutputError> {
+    for (k, kind) in r.settings.kinds.iter().enumerate() {
+        let file = if k == 0 {
+            "adev.csv".to_string()
+        } else {
+            format!("{kind}.csv")
+        };
+        let pts = &r.columns[0].deviations[k].points;
+        let tau: Vec<f64> = pts.iter().map(|p| p.tau_s).collect();
+        let m: Vec<f64> = pts.iter().map(|p| p.m as f64).collect();
+        let n: Vec<f64> = pts.iter().map(|p| p.n as f64).collect();
+        let mut owned: Vec<Vec<f64>> = Vec::new();
+        let mut headers = vec!["tau[s]".to_string(), "m".into(), "n".into()];
+        for c in &r.columns {
+            let run = &c.deviations[k];
+            let (id, unit, nan) = (ident(&c.column), run.unit, f64::NAN);
+            owned.push(run.points.iter().map(|p| p.deviation).collect());
+            owned.push(run.points.iter().map(|p| p.ci_low.unwrap_or(nan)).collect());
+            owned.push(
+                run.points
+                    .iter()
+                    .map(|p| p.ci_high.unwrap_or(nan))
+                    .collect(),
+            );
+            owned.push(run.points.iter().map(|p| p.edf.unwrap_or(nan)).collect());
+            headers.push(format!("{id}_{kind}[{unit}]"));
+            headers.push(format!("{id}_ci_low[{unit}]"));
+            headers.push(format!("{id}_ci_high[{unit}]"));
+            headers.push(format!("{id}_edf"));
+        }
+        let mut cols: Vec<&[f64]> = vec![&tau, &m, &n];
+        cols.extend(owned.iter().map(|v| v.as_slice()));
+        out.write_columns(&file, &headers, &cols)?;
     }
-    let mut cols: Vec<&[f64]> = vec![&tau, &m, &n];
-    cols.extend(owned.iter().map(|v| v.as_slice()));
-    out.write_columns("adev.csv", &headers, &cols)?;
     Ok(())
 }
 

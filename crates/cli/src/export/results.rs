@@ -3,7 +3,7 @@
 //! wrote. Each struct is also the command's JSON (`--json`, `results.json`): keys carry their
 //! units.
 
-use gyroaid_analysis::column_noise::{ColumnNoise, NoiseAnalysis, NoiseSettings};
+use gyroaid_analysis::column_noise::{ColumnNoise, NoiseAnalysis, NoiseSettings, Stretch};
 use gyroaid_analysis::delay::{AutoFrequency, DelayMeasurement, SignalDelay};
 use gyroaid_analysis::log_filter::{
     AccelerationOrigin, AxisFiltered, FilteredLog, NoiseOrigin, kind_name,
@@ -174,6 +174,8 @@ pub struct NoiseResult {
     pub time_report: TimeReport,
     /// The settings used.
     pub settings: NoiseSettings,
+    /// With non-finite samples (NaN gaps), the gap-free stretch analysed (`null`: all).
+    pub analysed: Option<Stretch>,
     /// One entry per analysed column.
     pub columns: Vec<ColumnNoise>,
 }
@@ -189,6 +191,7 @@ impl NoiseResult {
             duration_s: n as f64 / table.sample_rate_hz,
             time_report: table.time_report.clone(),
             settings: analysis.settings,
+            analysed: analysis.stretch,
             columns: analysis.columns,
         }
     }

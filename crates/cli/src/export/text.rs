@@ -5,7 +5,7 @@ use std::path::Path;
 
 use gyroaid_analysis::array_eval::{ArrayEvaluation, AxisEval};
 use gyroaid_analysis::calibrate::Calibration;
-use gyroaid_analysis::column_noise::{ColumnNoise, TermOut, Terms};
+use gyroaid_analysis::column_noise::{ColumnNoise, RateNoise, TermOut, Terms};
 use gyroaid_analysis::filter_response::Responses;
 use gyroaid_analysis::reproduce::Reproduction;
 use gyroaid_analysis::stabilize::StabilizeReport;
@@ -155,47 +155,151 @@ fn term_cell(t: &Option<TermOut>) -> String {
 
 fn tau_cell(t: &Option<TermOut>) -> String {
     match t {
+        Some(t) if !(t.tau_min_s.is_finite() && t.tau_max_s.is_finite()) => {
+            "dominates at no τ".into()
+        }
         Some(t) if t.tau_min_s == t.tau_max_s => format!("τ = {} s", sig4(t.tau_min_s)),
         Some(t) => format!("τ {}–{} s", sig4(t.tau_min_s), sig4(t.tau_max_s)),
         None => String::new(),
     }
 }
 
-/// `gyroaid noise`: one row per quantity, one column per analysed column.
+/// `gyroaid noise`: one row per quantity, one column per analysed column; then the
+/// deviations (rate data: the first estimator; frequency and phase data: every estimator) and
+/// the notes and warnings.
 pub fn noise(r: &NoiseResult) -> String {
     let rows = noise_rows(r);
+    let mut s = format!(
+        "Noise of {}: {} samples at {} Hz ({} s), {} data; {} over {} τ\n",
+        r.source,
+        r.samples,
+        sig4(r.sample_rate_hz),
+        sig4(r.duration_s),
+        r.settings.data.name(),
+        r.settings
+            .kinds
+            .iter()
+            .map(|k| k.to_ascii_uppercase())
+            .collect::<Vec<_>>()
+            .join(", "),
+        r.settings.taus
+    );
+    if r.settings.segments > 0 {
+        s.push_str(&format!(
+            "Welch {} × {} samples ({} Hz bins)\n",
+            r.settings.segments,
+            r.settings.nperseg,
+            sig4(r.settings.resolution_hz)
+        ));
+    }
+    for c in &r.columns {
+        for w in &c.warnings {
+            s.push_str(&format!("WARNING: {}: {w}\n", c.column));
+        }
+    }
+    let heads: Vec<String> = r.columns.iter().map(|c| c.column.clone()).collect();
+    let rate = r.columns.iter().any(|c| c.rate.is_some());
+    if rate {
+        s.push('\n');
+        s.push_str(&grid(&heads, &rows));
+        s.push_str(
+            "\nN is IEEE-952's coefficient (AVAR = N²/τ, ADEV(1 s) = N); the one-sided white density is √2·N. \
+             Terms come from the overlapping Allan deviation; uncertainties are 1 σ.\n",
+        );
+    }
+    // The deviations: every estimator of frequency and phase data (they are the result), the
+    // estimators beyond the default OADEV of rate data.
+    for (k, kind) in r.settings.kinds.iter().enumerate() {
+        if rate && k == 0 && *kind == "oadev" {
+            continue;
+        }
+        let run0 = &r.columns[0].deviations[k];
+        let mut rows: Vec<(String, String, Vec<String>)> = Vec::new();
+        for (i, p) in run0.points.iter().enumerate() {
+            rows.push((
+                format!("τ = {} s", sig4(p.tau_s)),
+                format!("n = {}", p.n),
+                r.columns
+                    .iter()
+                    .map(|c| {
+                        c.deviations[k]
+                            .points
+                            .get(i)
+                            .map(|p| format_sig(p.deviation, 5))
+                            .unwrap_or_else(|| "—".into())
+                    })
+                    .collect(),
+            ));
+        }
+        s.push_str(&format!(
+            "\n{} [{}]\n",
+            kind.to_ascii_uppercase(),
+            unit_text(run0.unit)
+        ));
+        if rows.is_empty() {
+            s.push_str("  (no points)\n");
+        } else {
+            s.push_str(&grid(&heads, &rows));
+        }
+    }
+    let mut notes: Vec<String> = Vec::new();
+    for c in &r.columns {
+        for run in &c.deviations {
+            for n in &run.notes {
+                notes.push(format!("{}: {}: {n}", c.column, run.kind));
+            }
+        }
+        if let Some(g) = &c.rate {
+            notes.push(format!("{}: IEEE-952: {}", c.column, g.verdict));
+            for n in &g.terms_notes {
+                notes.push(format!("{}: IEEE-952: {n}", c.column));
+            }
+        }
+    }
+    notes.dedup();
+    if !notes.is_empty() {
+        s.push_str("\nNotes\n");
+        for n in notes {
+            s.push_str(&format!("  {n}\n"));
+        }
+    }
+    s.push('\n');
+    s
+}
+
+/// A unit as the table shows it (`1` is a fractional frequency).
+fn unit_text(unit: &str) -> &str {
+    match unit {
+        "deg/s" => "°/s",
+        "deg" => "°",
+        "1" => "fractional frequency",
+        other => other,
+    }
+}
+
+/// Rows `(label, unit, cells)` under the column names `heads`, aligned.
+fn grid(heads: &[String], rows: &[(String, String, Vec<String>)]) -> String {
     let width = |s: &str| s.chars().count();
     let lw = rows.iter().map(|r| width(&r.0)).max().unwrap_or(0);
     let uw = rows.iter().map(|r| width(&r.1)).max().unwrap_or(0);
-    let cw: Vec<usize> = (0..r.columns.len())
+    let cw: Vec<usize> = (0..heads.len())
         .map(|i| {
             rows.iter()
                 .filter_map(|row| row.2.get(i).map(|s| width(s)))
-                .chain([width(&r.columns[i].column)])
+                .chain([width(&heads[i])])
                 .max()
                 .unwrap_or(0)
         })
         .collect();
     let pad = |s: &str, w: usize| format!("{s}{}", " ".repeat(w.saturating_sub(width(s))));
-    let mut s = format!(
-        "Noise of {}: {} samples at {} Hz ({} s); Welch {} × {} samples ({} Hz bins); {} over {} τ\n\n",
-        r.source,
-        r.samples,
-        sig4(r.sample_rate_hz),
-        sig4(r.duration_s),
-        r.settings.segments,
-        r.settings.nperseg,
-        sig4(r.settings.resolution_hz),
-        r.settings.kind.name().to_ascii_uppercase(),
-        r.settings.taus
-    );
+    let mut s = String::new();
     let mut head = format!("{}  {}", pad("", lw), pad("", uw));
-    for (i, c) in r.columns.iter().enumerate() {
-        head.push_str(&format!("  {}", pad(&c.column, cw[i])));
+    for (i, h) in heads.iter().enumerate() {
+        head.push_str(&format!("  {}", pad(h, cw[i])));
     }
     s.push_str(head.trim_end());
     s.push('\n');
-    for (label, unit, cells) in &rows {
+    for (label, unit, cells) in rows {
         let mut line = format!("{}  {}", pad(label, lw), pad(unit, uw));
         for (i, cell) in cells.iter().enumerate() {
             line.push_str(&format!("  {}", pad(cell, cw[i])));
@@ -203,20 +307,21 @@ pub fn noise(r: &NoiseResult) -> String {
         s.push_str(line.trim_end());
         s.push('\n');
     }
-    s.push_str(
-        "\nN is IEEE-952's coefficient (AVAR = N²/τ, ADEV(1 s) = N); the one-sided white density is √2·N. \
-         Terms come from the overlapping Allan deviation; uncertainties are 1 σ.\n\n",
-    );
     s
 }
-/// The rows of the noise table: (label, unit, one cell per column).
+
+/// The rows of the noise table of rate data: (label, unit, one cell per column).
 fn noise_rows(r: &NoiseResult) -> Vec<(String, String, Vec<String>)> {
     let mut rows: Vec<(String, String, Vec<String>)> = Vec::new();
-    let mut row = |label: &str, unit: &str, f: &dyn Fn(&ColumnNoise) -> String| {
+    let dash = || "—".to_string();
+    let mut row = |label: &str, unit: &str, f: &dyn Fn(&RateNoise) -> String| {
         rows.push((
             label.to_string(),
             unit.to_string(),
-            r.columns.iter().map(f).collect(),
+            r.columns
+                .iter()
+                .map(|c| c.rate.as_ref().map(f).unwrap_or_else(dash))
+                .collect(),
         ));
     };
     row("mean (bias)", "°/s", &|c| sig4(c.mean_deg_s));
@@ -230,6 +335,24 @@ fn noise_rows(r: &NoiseResult) -> Vec<(String, String, Vec<String>)> {
         sig4(r.settings.band_hz[1])
     );
     row(&band, "°/s/√Hz", &|c| sig4(c.band_density_deg_s_rt_hz));
+    rows.push((
+        "static (detrended RMS / own white σ)".into(),
+        String::new(),
+        r.columns
+            .iter()
+            .map(|c| {
+                c.static_check
+                    .map(|s| {
+                        format!(
+                            "{} ({})",
+                            if s.is_static { "yes" } else { "NO" },
+                            format_sig(s.ratio, 3)
+                        )
+                    })
+                    .unwrap_or_else(dash)
+            })
+            .collect(),
+    ));
     type Get = fn(&Terms) -> &Option<TermOut>;
     let terms: [(&str, &str, Get); 6] = [
         ("angle random walk N", "°/√h", |t| {
@@ -249,29 +372,43 @@ fn noise_rows(r: &NoiseResult) -> Vec<(String, String, Vec<String>)> {
         ("IEEE-952 slope-line readings", 0usize),
         ("IEEE-952 weighted fit", 1usize),
     ] {
-        rows.push((title.to_string(), String::new(), vec![]));
+        let set = |c: &ColumnNoise| -> Option<Terms> {
+            let g = c.rate.as_ref()?;
+            if pick == 0 {
+                g.slope_readings.clone()
+            } else {
+                g.fit.as_ref().map(|f| f.terms.clone())
+            }
+        };
+        let sets: Vec<Option<Terms>> = r.columns.iter().map(set).collect();
+        rows.push((
+            title.to_string(),
+            String::new(),
+            sets.iter()
+                .map(|t| {
+                    if t.is_none() {
+                        "absent".into()
+                    } else {
+                        String::new()
+                    }
+                })
+                .collect(),
+        ));
         for (label, unit, get) in terms {
-            let term = |c: &ColumnNoise| -> Option<TermOut> {
-                let t = if pick == 0 {
-                    &c.slope_readings
-                } else {
-                    &c.fit.terms
-                };
-                *get(t)
-            };
-            if r.columns.iter().all(|c| term(c).is_none()) {
+            let term = |t: &Option<Terms>| -> Option<TermOut> { t.as_ref().and_then(|t| *get(t)) };
+            if sets.iter().all(|t| term(t).is_none()) {
                 continue;
             }
             rows.push((
                 format!("  {label}"),
                 unit.to_string(),
-                r.columns.iter().map(|c| term_cell(&term(c))).collect(),
+                sets.iter().map(|t| term_cell(&term(t))).collect(),
             ));
             if !label.starts_with(' ') {
                 rows.push((
                     String::new(),
                     String::new(),
-                    r.columns.iter().map(|c| tau_cell(&term(c))).collect(),
+                    sets.iter().map(|t| tau_cell(&term(t))).collect(),
                 ));
             }
         }
@@ -281,21 +418,65 @@ fn noise_rows(r: &NoiseResult) -> Vec<(String, String, Vec<String>)> {
                 String::new(),
                 r.columns
                     .iter()
-                    .map(|c| format_sig(c.fit.reduced_chi2, 3))
+                    .map(|c| {
+                        c.rate
+                            .as_ref()
+                            .and_then(|g| g.fit.as_ref())
+                            .map(|f| format_sig(f.reduced_chi2, 3))
+                            .unwrap_or_else(dash)
+                    })
+                    .collect(),
+            ));
+            rows.push((
+                "  model fits the curve".into(),
+                String::new(),
+                r.columns
+                    .iter()
+                    .map(|c| {
+                        c.rate
+                            .as_ref()
+                            .and_then(|g| g.fit.as_ref())
+                            .map(|f| if f.fits { "yes".into() } else { "NO".into() })
+                            .unwrap_or_else(dash)
+                    })
                     .collect(),
             ));
         }
     }
+    rows.push((
+        "slope vs fit".into(),
+        String::new(),
+        r.columns
+            .iter()
+            .map(|c| {
+                let Some(g) = &c.rate else { return dash() };
+                let bad: Vec<&str> = g
+                    .comparison
+                    .iter()
+                    .filter(|t| t.agree == Some(false))
+                    .map(|t| t.term)
+                    .collect();
+                let compared = g.comparison.iter().filter(|t| t.agree.is_some()).count();
+                if compared == 0 {
+                    "nothing to compare".into()
+                } else if bad.is_empty() {
+                    "agree".into()
+                } else {
+                    format!("{} disagree", bad.join(", "))
+                }
+            })
+            .collect(),
+    ));
+    let filter_r = |c: &ColumnNoise| c.rate.as_ref().and_then(|g| g.filter_r.clone());
     rows.push((
         "Kalman R = (√2·N)²·fs/2".into(),
         "(°/s)²".into(),
         r.columns
             .iter()
             .map(|c| {
-                c.filter_r
-                    .as_ref()
+                filter_r(c)
                     .map(|f| format!("{} ({})", sig4(f.r_deg2_s2), f.from))
-                    .unwrap_or_else(|| "—".into())
+                    .unwrap_or_else(dash)
             })
             .collect(),
     ));
@@ -304,12 +485,7 @@ fn noise_rows(r: &NoiseResult) -> Vec<(String, String, Vec<String>)> {
         "(rad/s)²".into(),
         r.columns
             .iter()
-            .map(|c| {
-                c.filter_r
-                    .as_ref()
-                    .map(|f| sig4(f.r_rad2_s2))
-                    .unwrap_or_default()
-            })
+            .map(|c| filter_r(c).map(|f| sig4(f.r_rad2_s2)).unwrap_or_default())
             .collect(),
     ));
 

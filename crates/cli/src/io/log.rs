@@ -238,6 +238,20 @@ impl ColumnLogArgs {
         columns: &[String],
         progress: &dyn Progress,
     ) -> anyhow::Result<Table> {
+        self.read_columns(log, columns, Quantity::AngularRate, false, progress)
+    }
+
+    /// Reads the columns of `log` as `quantity` (SI; [`Quantity::Any`]: as the header's unit
+    /// says, as written without one); with `allow_gaps`, NaN, infinite and empty cells are
+    /// read as NaN instead of refused (`noise` reads a `filter --gaps fill` output).
+    pub fn read_columns(
+        &self,
+        log: &str,
+        columns: &[String],
+        quantity: Quantity,
+        allow_gaps: bool,
+        progress: &dyn Progress,
+    ) -> anyhow::Result<Table> {
         let options = self.read.to_options()?;
         if let Some((i, c)) = columns
             .iter()
@@ -253,7 +267,10 @@ impl ColumnLogArgs {
         }
         let requests = columns
             .iter()
-            .map(|c| ColumnRequest::parse(c, Quantity::AngularRate))
+            .map(|c| {
+                ColumnRequest::parse(c, quantity)
+                    .map(|r| if allow_gaps { r.allow_non_finite() } else { r })
+            })
             .collect::<Result<Vec<_>, _>>()?;
         let table = read_table_with_progress(&Input::from_arg(log), &requests, &options, progress)?;
         self.window(table)

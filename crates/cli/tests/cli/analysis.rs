@@ -134,19 +134,21 @@ mod noise {
             let r_deg = c["filter_r"]["r_deg2_s2"].as_f64().unwrap();
             assert!(rel(r_deg, N1 * N1 * FS / 2.0) < 0.1, "{name}: R {r_deg}");
             // OADEV at τ = 1 s of white noise: N1/√2; edf ≈ 700 there: 5 %.
-            let p1 = c["deviation"]
+            assert_eq!(c["deviations"][0]["kind"], "oadev");
+            assert_eq!(c["deviations"][0]["unit"], "deg/s");
+            let p1 = c["deviations"][0]["points"]
                 .as_array()
                 .unwrap()
                 .iter()
                 .find(|p| (p["tau_s"].as_f64().unwrap() - 1.28).abs() < 1e-9)
                 .expect("octave τ 1.28 s");
-            let adev = p1["deviation_deg_s"].as_f64().unwrap();
+            let adev = p1["deviation"].as_f64().unwrap();
             assert!(
                 rel(adev, N1 / (2.0f64 * 1.28).sqrt()) < 0.05,
                 "{name}: ADEV {adev}"
             );
-            assert!(p1["ci_low_deg_s"].as_f64().unwrap() < adev);
-            assert!(p1["ci_high_deg_s"].as_f64().unwrap() > adev);
+            assert!(p1["ci_low"].as_f64().unwrap() < adev);
+            assert!(p1["ci_high"].as_f64().unwrap() > adev);
         }
         // The mean is reported and not counted as noise.
         let mean = r["columns"][0]["mean_deg_s"].as_f64().unwrap();
@@ -278,6 +280,110 @@ mod noise {
             checked += 1;
         }
         assert_eq!(checked, 15);
+    }
+
+    /// What a record cannot give is a note, not an exit 2: a 9-sample record with two τ (no
+    /// slope readings), a τ beyond the record (dropped), an estimator it is too short for
+    /// (TheoBR needs 90 points); NaN gaps (the longest gap-free stretch is analysed, said so);
+    /// a moving record (the static warning of `filter`'s rule, in the table and the JSON).
+    #[test]
+    fn short_records_gaps_and_motion_give_notes_not_errors() {
+        let dir = tempfile::tempdir().unwrap();
+        let mut rng = Rng(9);
+        let mut short = String::from("t[s],gyro_x[deg/s]\n");
+        for i in 0..9 {
+            writeln!(short, "{i},{}", rng.normal()).unwrap();
+        }
+        let log = dir.path().join("short.csv");
+        write_file(&log, &short);
+        let run = |log: &Path, extra: &[&str]| {
+            let out = gyroaid()
+                .arg("noise")
+                .arg(log)
+                .args(["--columns", "gyro_x", "--json", "--out"])
+                .arg(dir.path().join("o"))
+                .args(extra)
+                .output()
+                .unwrap();
+            assert!(
+                out.status.success(),
+                "{}",
+                String::from_utf8_lossy(&out.stderr)
+            );
+            json(&out.stdout)
+        };
+        let r = run(&log, &["--taus", "1,2,5", "--kind", "oadev,theobr"]);
+        let c = &r["columns"][0];
+        let oadev = &c["deviations"][0];
+        assert_eq!(oadev["points"].as_array().unwrap().len(), 2);
+        assert!(
+            oadev["notes"][0]
+                .as_str()
+                .unwrap()
+                .contains("tau = 5 s dropped")
+        );
+        assert!(c["deviations"][1]["points"].as_array().unwrap().is_empty());
+        assert!(
+            c["deviations"][1]["notes"][0]
+                .as_str()
+                .unwrap()
+                .contains("no theobr")
+        );
+        assert!(c["slope_readings"].is_null());
+        assert!(
+            c["terms_notes"][0]
+                .as_str()
+                .unwrap()
+                .contains("no slope-line readings")
+        );
+        // Two points still give the fit, with its verdict.
+        assert!(c["fit"]["points"].as_u64() == Some(2), "{}", c["fit"]);
+        assert!(c["verdict"].as_str().unwrap().starts_with("fit only"));
+
+        // NaN gaps and a 1 Hz swing 20 times the noise.
+        let mut text = String::from("t[s],gyro_x[deg/s]\n");
+        for i in 0..4000 {
+            let t = i as f64 / 100.0;
+            let v = 0.1 * rng.normal() + 2.0 * (TAU * t).sin();
+            if (1000..1010).contains(&i) {
+                writeln!(text, "{t},NaN").unwrap();
+            } else {
+                writeln!(text, "{t},{v}").unwrap();
+            }
+        }
+        let log = dir.path().join("moving.csv");
+        write_file(&log, &text);
+        let r = run(&log, &[]);
+        let c = &r["columns"][0];
+        assert_eq!(r["analysed"]["start"], 1010);
+        assert_eq!(r["analysed"]["end"], 4000);
+        let warnings: Vec<&str> = c["warnings"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|w| w.as_str().unwrap())
+            .collect();
+        assert!(
+            warnings.iter().any(|w| w.contains("not static")),
+            "{warnings:?}"
+        );
+        assert!(
+            warnings.iter().any(|w| w.contains("gaps are not bridged")),
+            "{warnings:?}"
+        );
+        assert_eq!(c["static_check"]["is_static"], false);
+        let out = gyroaid()
+            .arg("noise")
+            .arg(&log)
+            .args(["--columns", "gyro_x", "--out"])
+            .arg(dir.path().join("o2"))
+            .output()
+            .unwrap();
+        let text = String::from_utf8(out.stdout).unwrap();
+        assert!(
+            text.contains("WARNING: gyro_x: the record is not static"),
+            "{text}"
+        );
     }
 
     #[test]

@@ -13,5 +13,6 @@ mod io_corpus; // the reader on the bad- and good-input corpus
 mod io_float; // correctly rounded number decoding
 mod io_real_data; // the reader on the real recordings
 mod io_roundtrip; // CSV written and read back; failed transactions leave nothing
+mod noise_references; // `noise --data phase|frequency` against Stable32 and allantools
 mod report_render; // the report in headless Chromium
 mod report_svg; // the report's SVG and HTML without a browser

@@ -1,7 +1,8 @@
-//! The report of `gyroaid noise`: the levels and the IEEE-952 terms, the spectra, and per
-//! column the Allan deviation with its intervals, the fitted model and the slope lines.
+//! The report of `gyroaid noise`: the warnings and notes, the levels and the IEEE-952 terms,
+//! the spectra, and per column the deviations with their intervals (rate data: the overlapping
+//! Allan deviation with the fitted model and the slope lines).
 
-use gyroaid_analysis::column_noise::TermOut;
+use gyroaid_analysis::column_noise::{ColumnNoise, DeviationRun, TermOut};
 
 use crate::export::results::NoiseResult;
 use crate::io::TimePolicy;
@@ -23,7 +24,10 @@ pub fn noise(r: &NoiseResult, command_line: &[String]) -> Report {
         sig4(r.sample_rate_hz),
         sig4(r.duration_s)
     ));
-    report
+    report.condition("Data", r.settings.data.name());
+    let rate = r.columns.iter().any(|c| c.rate.is_some());
+    if rate {
+        report
         .condition(
             "Welch PSD",
             format!(
@@ -43,14 +47,21 @@ pub fn noise(r: &NoiseResult, command_line: &[String]) -> Report {
                 sig4(r.settings.band_hz[0]),
                 sig4(r.settings.band_hz[1])
             ),
-        )
-        .condition(
-            "Allan deviation",
-            format!(
-                "{:?}, τ set {}, 1-σ chi-square intervals (Greenhall EDF); IEEE-952 terms from the overlapping ADEV",
-                r.settings.kind, r.settings.taus
-            ),
         );
+    }
+    report.condition(
+        "Deviations",
+        format!(
+            "{}, τ set {}, 1-σ chi-square intervals (Greenhall EDF){}",
+            r.settings.kinds.join(", "),
+            r.settings.taus,
+            if rate {
+                "; IEEE-952 terms from the overlapping ADEV"
+            } else {
+                ""
+            }
+        ),
+    );
     let summary = r.time_report.summary(&TimePolicy::default());
     if !summary.is_empty() {
         report.condition("Time stamps", summary);
@@ -59,11 +70,34 @@ pub fn noise(r: &NoiseResult, command_line: &[String]) -> Report {
 
     {
         let s = report.section("Summary");
-        s.table(levels_table(r));
-        s.table(terms_table(r));
+        for c in &r.columns {
+            for w in &c.warnings {
+                s.warning(format!("{}: {w}", c.column));
+            }
+        }
+        if rate {
+            s.table(levels_table(r));
+            s.table(terms_table(r));
+        }
+        for c in &r.columns {
+            if let Some(g) = &c.rate {
+                s.note(format!("{}: IEEE-952 {}", c.column, g.verdict));
+                for n in &g.terms_notes {
+                    s.note(format!("{}: {n}", c.column));
+                }
+            }
+            for run in &c.deviations {
+                for n in &run.notes {
+                    s.note(format!("{}, {}: {n}", c.column, run.kind));
+                }
+            }
+        }
     }
-    spectra(&mut report, r);
-    allan(&mut report, r);
+    if rate {
+        spectra(&mut report, r);
+        allan(&mut report, r);
+    }
+    deviations(&mut report, r, rate);
     report
 }
 
@@ -85,13 +119,14 @@ fn levels_table(r: &NoiseResult) -> ReportTable {
         )
         .column("Kalman R", "(°/s)²");
     for c in &r.columns {
+        let Some(g) = &c.rate else { continue };
         levels.row([
             Cell::text(&c.column),
-            Cell::num(c.mean_deg_s, 4),
-            Cell::num(c.rms_deg_s, 4),
-            Cell::num(c.paper_level_deg_s_rt_hz, 4),
-            Cell::num(c.band_density_deg_s_rt_hz, 4),
-            c.filter_r
+            Cell::num(g.mean_deg_s, 4),
+            Cell::num(g.rms_deg_s, 4),
+            Cell::num(g.paper_level_deg_s_rt_hz, 4),
+            Cell::num(g.band_density_deg_s_rt_hz, 4),
+            g.filter_r
                 .as_ref()
                 .map(|f| Cell::num(f.r_deg2_s2, 4))
                 .unwrap_or_else(Cell::empty),
@@ -127,10 +162,24 @@ fn terms_table(r: &NoiseResult) -> ReportTable {
         None => Cell::empty(),
     };
     for c in &r.columns {
+        let Some(g) = &c.rate else { continue };
         for (method, t) in [
-            ("slope lines", &c.slope_readings),
-            ("weighted fit", &c.fit.terms),
+            ("slope lines", g.slope_readings.as_ref()),
+            ("weighted fit", g.fit.as_ref().map(|f| &f.terms)),
         ] {
+            let Some(t) = t else {
+                terms.row([
+                    Cell::text(&c.column),
+                    Cell::text(method),
+                    Cell::text("absent (too few Allan points)"),
+                    Cell::empty(),
+                    Cell::empty(),
+                    Cell::empty(),
+                    Cell::empty(),
+                    Cell::empty(),
+                ]);
+                continue;
+            };
             terms.row([
                 Cell::text(&c.column),
                 Cell::text(method),
@@ -156,11 +205,12 @@ fn spectra(report: &mut Report, r: &NoiseResult) {
     let s = report.section("Spectra");
     let mut fig = Figure::psd("Amplitude spectral density", "°/s", Density::Amplitude);
     for c in &r.columns {
+        let Some(g) = &c.rate else { continue };
         // Skip the DC bin (log axis).
         fig.plot().line(
             &c.column,
-            &c.spectrum.frequency_hz[1..],
-            &c.spectrum.asd_deg_s_rt_hz[1..],
+            &g.spectrum.frequency_hz[1..],
+            &g.spectrum.asd_deg_s_rt_hz[1..],
         );
     }
     fig.caption(format!(
@@ -172,29 +222,42 @@ fn spectra(report: &mut Report, r: &NoiseResult) {
     s.figure(fig);
 }
 
-/// Per column, the Allan deviation with its intervals, the fitted model and the slope lines.
+/// The points of a run with their 1-σ intervals, as a series.
+fn run_series(run: &DeviationRun) -> Series {
+    let tau: Vec<f64> = run.points.iter().map(|p| p.tau_s).collect();
+    let dev: Vec<f64> = run.points.iter().map(|p| p.deviation).collect();
+    let nan = f64::NAN;
+    let lo: Vec<f64> = run.points.iter().map(|p| p.ci_low.unwrap_or(nan)).collect();
+    let hi: Vec<f64> = run
+        .points
+        .iter()
+        .map(|p| p.ci_high.unwrap_or(nan))
+        .collect();
+    Series::line_points(run.kind.to_ascii_uppercase(), &tau, &dev).errors(&lo, &hi)
+}
+
+/// The run of the overlapping Allan deviation of a column, if asked for.
+fn oadev_run(c: &ColumnNoise) -> Option<&DeviationRun> {
+    c.deviations.iter().find(|d| d.kind == "oadev")
+}
+
+/// Per column, the overlapping Allan deviation with its intervals, the fitted model and the
+/// slope lines.
 fn allan(report: &mut Report, r: &NoiseResult) {
     let s = report.section("Allan deviation and IEEE-952 terms");
     for c in &r.columns {
-        let mut fig = Figure::allan(format!("{}: {:?}", c.column, r.settings.kind), "°/s");
-        let tau: Vec<f64> = c.deviation.iter().map(|p| p.tau_s).collect();
-        let dev: Vec<f64> = c.deviation.iter().map(|p| p.deviation_deg_s).collect();
-        let lo: Vec<f64> = c
-            .deviation
-            .iter()
-            .map(|p| p.ci_low_deg_s.unwrap_or(f64::NAN))
-            .collect();
-        let hi: Vec<f64> = c
-            .deviation
-            .iter()
-            .map(|p| p.ci_high_deg_s.unwrap_or(f64::NAN))
-            .collect();
-        fig.plot().add(
-            Series::line_points(format!("{:?}", r.settings.kind), &tau, &dev).errors(&lo, &hi),
-        );
-        fig.plot()
-            .add(Series::line("five-term fit", &tau, &c.figure.model_deg_s).dash(Dash::Dashed));
-        for l in &c.figure.slope_lines {
+        let Some(g) = &c.rate else { continue };
+        let mut fig = Figure::allan(format!("{}: OADEV and the five-term fit", c.column), "°/s");
+        if let Some(run) = oadev_run(c) {
+            fig.plot().add(run_series(run));
+        }
+        if !g.figure.model_deg_s.is_empty() {
+            fig.plot().add(
+                Series::line("five-term fit", &g.figure.tau_s, &g.figure.model_deg_s)
+                    .dash(Dash::Dashed),
+            );
+        }
+        for l in &g.figure.slope_lines {
             fig.plot().slope_line(
                 l.tau_s,
                 l.deviation_deg_s,
@@ -206,5 +269,36 @@ fn allan(report: &mut Report, r: &NoiseResult) {
             "Points with 1-σ intervals; dashed: the weighted five-term fit; marked lines: the IEEE-952 slope-line readings.",
         );
         s.figure(fig);
+    }
+}
+
+/// Per column and unit, the estimators asked for (beyond the OADEV of the Allan figure).
+fn deviations(report: &mut Report, r: &NoiseResult, rate: bool) {
+    let shown = |run: &DeviationRun| !(rate && run.kind == "oadev") && !run.points.is_empty();
+    if !r.columns.iter().any(|c| c.deviations.iter().any(shown)) {
+        return;
+    }
+    let s = report.section("Deviations");
+    for c in &r.columns {
+        let mut units: Vec<&str> = Vec::new();
+        for run in c.deviations.iter().filter(|d| shown(d)) {
+            if !units.contains(&run.unit) {
+                units.push(run.unit);
+            }
+        }
+        for unit in units {
+            let label = match unit {
+                "deg/s" => "°/s",
+                "deg" => "°",
+                "1" => "",
+                u => u,
+            };
+            let mut fig = Figure::allan(format!("{} [{}]", c.column, unit), label);
+            for run in c.deviations.iter().filter(|d| shown(d) && d.unit == unit) {
+                fig.plot().add(run_series(run));
+            }
+            fig.caption("Points with 1-σ intervals where the EDF is known.");
+            s.figure(fig);
+        }
     }
 }
