@@ -15,7 +15,10 @@ __version__: str
 
 ArrayLike = npt.ArrayLike
 Array = npt.NDArray[np.float64]
-AllanKind = Literal["adev", "oadev", "mdev", "hdev", "ohdev"]
+AllanKind = Literal[
+    "adev", "oadev", "mdev", "tdev", "hdev", "ohdev", "totdev", "mtotdev", "ttotdev",
+    "htotdev", "theo1", "theobr", "theoh", "tierms", "tie", "mtie",
+]
 Taus = Union[str, Sequence[float]]
 
 class Allan:
@@ -47,19 +50,26 @@ def allan(
     rate_hz: float,
     kind: AllanKind = "oadev",
     taus: Optional[Taus] = "octave",
-    data: Literal["rate", "phase"] = "rate",
+    data: Literal["rate", "frequency", "freq", "phase"] = "rate",
     confidence: Optional[float] = 0.683,
 ) -> Allan:
     """Allan-family deviation of y sampled at rate_hz (Hz).
 
     kind: "adev" (non-overlapping), "oadev" (overlapping, IEEE-952's), "mdev" (modified),
-    "hdev" (Hadamard), "ohdev" (overlapping Hadamard); the same estimators and term counts as
-    allantools' functions of those names.
+    "tdev" (time, tau·MDEV/sqrt(3)), "hdev" (Hadamard), "ohdev" (overlapping Hadamard),
+    "totdev", "mtotdev", "ttotdev", "htotdev" (total deviations), "theo1", "theobr", "theoh"
+    (tau = 0.75·m/rate_hz, even m, for Theo1/TheoBR), "tierms" (or "tie") and "mtie"; the
+    same estimators and term counts as allantools' functions of those names (Theo1: allantools
+    counts its inner terms). TDEV, TTOTDEV, TIE rms and MTIE are in the phase unit (rate unit
+    × s).
     taus: "octave" (m = 1, 2, 4, ...), "decade" (1, 2, 4, 10, 20, 40, ...), "all",
-    "N-per-decade" (e.g. "10-per-decade"), or a sequence of averaging times in seconds (rounded
-    to multiples of 1/rate_hz).
-    data: "rate" (y is a rate, e.g. rad/s; allantools' data_type="freq") or "phase" (y is an
-    angle, rad; deviations come out in rad/s).
+    "N-per-decade" (e.g. "10-per-decade"), a comma-separated list of seconds ("0.1,1,10", the
+    command line's spelling), or a sequence of averaging times in seconds (rounded to
+    multiples of 1/rate_hz; a tau the record cannot support is left out).
+    data: "rate" or "frequency" (y is a rate, e.g. rad/s, or a fractional frequency;
+    allantools' data_type="freq") or "phase" (y is an angle in rad or a time error in s, one
+    value per 1/rate_hz; N + 1 phase points are N rate points; deviations in the phase unit
+    per second).
     confidence: level of the chi-square interval (0.683 = 1 sigma, as Stable32); None skips
     the noise identification and the intervals (faster; ci_*, alpha and edf are NaN).
     """

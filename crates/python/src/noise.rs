@@ -14,15 +14,14 @@ use pyo3::types::{PyDict, PyString};
 
 use crate::args::{Floats, array, choice, non_empty, rate, samples, value_error};
 
-/// The estimators by name (allantools' function names). A new estimator of the analysis crate
-/// is one more row.
-pub const KINDS: [(&str, AllanKind); 5] = [
-    ("adev", AllanKind::Allan),
-    ("oadev", AllanKind::Overlapping),
-    ("mdev", AllanKind::Modified),
-    ("hdev", AllanKind::Hadamard),
-    ("ohdev", AllanKind::OverlappingHadamard),
-];
+/// The estimators by name (allantools' function names, `tierms` also as `tie`): every
+/// estimator of the analysis crate.
+pub fn kinds() -> Vec<(&'static str, AllanKind)> {
+    let mut v: Vec<(&'static str, AllanKind)> =
+        AllanKind::ALL.iter().map(|k| (k.name(), *k)).collect();
+    v.push(("tie", AllanKind::TieRms));
+    v
+}
 
 /// An Allan-family curve: one entry per averaging time, in numpy arrays.
 #[pyclass(frozen, module = "gyroaid")]
@@ -98,16 +97,7 @@ fn tau_spec(taus: &Bound<'_, PyAny>) -> PyResult<TauSpec> {
         ))
     };
     if let Ok(s) = taus.cast::<PyString>() {
-        let text = s.to_str()?.trim().to_ascii_lowercase();
-        return Ok(match text.as_str() {
-            "octave" => TauSpec::Octave,
-            "decade" => TauSpec::Decade,
-            "all" => TauSpec::All,
-            t => match t.strip_suffix("-per-decade").map(str::parse::<usize>) {
-                Some(Ok(n)) if n > 0 => TauSpec::PerDecade(n),
-                _ => return Err(bad(format!("{text:?}"))),
-            },
-        });
+        return TauSpec::parse(s.to_str()?).map_err(|e| PyValueError::new_err(format!("`taus` {e}")));
     }
     let seconds: Vec<f64> = taus.extract().map_err(|_| bad(taus.to_string()))?;
     if seconds.is_empty() || seconds.iter().any(|v| !(v.is_finite() && *v > 0.0)) {
@@ -120,7 +110,12 @@ fn data_kind(data: &str) -> PyResult<DataKind> {
     choice(
         "data",
         data,
-        &[("rate", DataKind::Rate), ("phase", DataKind::Phase)],
+        &[
+            ("rate", DataKind::Rate),
+            ("frequency", DataKind::Frequency),
+            ("freq", DataKind::Frequency),
+            ("phase", DataKind::Phase),
+        ],
     )
 }
 
@@ -165,7 +160,7 @@ fn allan(
     data: &str,
     confidence: Option<f64>,
 ) -> PyResult<Allan> {
-    let k = choice("kind", kind, &KINDS)?;
+    let k = choice("kind", kind, &kinds())?;
     let taus = match taus {
         Some(t) => tau_spec(t)?,
         None => TauSpec::Octave,

@@ -73,9 +73,43 @@ def test_allan_white_noise_has_the_closed_form_level():
     assert set(a.alpha[:6]) == {0.0}
 
 
+@pytest.mark.parametrize(
+    "kind", ["tdev", "totdev", "mtotdev", "ttotdev", "htotdev", "theo1", "tierms", "mtie"]
+)
+@pytest.mark.parametrize("data", ["freq", "phase"])
+def test_extended_estimators_match_allantools(gyro, kind, data):
+    # 1500 points keep allantools' Python loops (MTOTDEV, HTOTDEV, Theo1) to seconds.
+    y = gyro[:1500]
+    taus = [0.01, 0.02, 0.05, 0.1, 0.2, 0.4]
+    if kind == "theo1":
+        taus = [0.75 * m / RATE_HZ for m in (2, 4, 10, 20, 40)]
+    ours = gyroaid.allan(
+        y, RATE_HZ, kind=kind, taus=taus, data="phase" if data == "phase" else "rate"
+    )
+    theirs = getattr(allantools, kind)(y, rate=RATE_HZ, data_type=data, taus=taus)
+    t_tau, t_dev, _, t_n = theirs
+    common = np.intersect1d(np.round(ours.tau_s, 9), np.round(t_tau, 9))
+    assert len(common) >= 4, (ours.tau_s, t_tau)
+    for tau in common:
+        i = int(np.argmin(abs(ours.tau_s - tau)))
+        j = int(np.argmin(abs(t_tau - tau)))
+        if kind != "theo1":  # allantools counts Theo1's (N - m)·m/2 inner terms
+            assert ours.n[i] == t_n[j], (kind, tau)
+        assert ours.deviation[i] == pytest.approx(t_dev[j], rel=1e-9), (kind, tau)
+
+
+def test_tau_sets_parse_as_the_command_line(gyro):
+    # One parser (the analysis crate's TauSpec::parse) for both: a comma list in a string.
+    a = gyroaid.allan(gyro, RATE_HZ, taus="0.01, 0.1,1")
+    b = gyroaid.allan(gyro, RATE_HZ, taus=[0.01, 0.1, 1.0])
+    np.testing.assert_array_equal(a.deviation, b.deviation)
+    f = gyroaid.allan(gyro, RATE_HZ, data="frequency", taus="octave")
+    np.testing.assert_array_equal(f.deviation, gyroaid.allan(gyro, RATE_HZ).deviation)
+
+
 def test_allan_errors_name_the_parameter(gyro):
     with pytest.raises(ValueError, match="`kind` must be one of adev, oadev"):
-        gyroaid.allan(gyro, RATE_HZ, kind="tdev")
+        gyroaid.allan(gyro, RATE_HZ, kind="weekly")
     with pytest.raises(ValueError, match="`taus` must be"):
         gyroaid.allan(gyro, RATE_HZ, taus="weekly")
     with pytest.raises(ValueError, match="`taus` must be"):

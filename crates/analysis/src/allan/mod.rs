@@ -373,6 +373,43 @@ pub enum TauSpec {
     Factors(Vec<usize>),
 }
 
+impl TauSpec {
+    /// Parses a τ set as a user types it: `octave`, `decade`, `all`, `N-per-decade` (e.g.
+    /// `10-per-decade`), or a comma-separated list of τ in seconds (the one spelling of the
+    /// command line and the Python package). The error is the sentence to show.
+    pub fn parse(text: &str) -> Result<TauSpec, String> {
+        let t = text.trim().to_ascii_lowercase();
+        let bad = || {
+            format!(
+                "must be octave, decade, all, N-per-decade (e.g. 10-per-decade) or a comma-separated list of τ in seconds, got {text:?}"
+            )
+        };
+        Ok(match t.as_str() {
+            "octave" => TauSpec::Octave,
+            "decade" => TauSpec::Decade,
+            "all" => TauSpec::All,
+            _ => {
+                if let Some(n) = t.strip_suffix("-per-decade") {
+                    match n.parse::<usize>() {
+                        Ok(n) if n > 0 => TauSpec::PerDecade(n),
+                        _ => return Err(bad()),
+                    }
+                } else {
+                    let taus = t
+                        .split(',')
+                        .map(|s| s.trim().parse::<f64>())
+                        .collect::<Result<Vec<f64>, _>>()
+                        .map_err(|_| bad())?;
+                    if taus.is_empty() || taus.iter().any(|v| !(v.is_finite() && *v > 0.0)) {
+                        return Err(bad());
+                    }
+                    TauSpec::Seconds(taus)
+                }
+            }
+        })
+    }
+}
+
 /// Options of [`compute`].
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct AllanOptions {

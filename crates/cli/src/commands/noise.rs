@@ -362,36 +362,7 @@ fn parse_band(text: &str) -> Result<[f64; 2], UsageError> {
     Ok([lo, hi])
 }
 
-/// The τ set: `octave`, `decade`, `all`, `N-per-decade`, or a list of seconds.
+/// The τ set ([`TauSpec::parse`]).
 pub fn parse_taus(text: &str) -> Result<TauSpec, UsageError> {
-    let t = text.trim().to_ascii_lowercase();
-    let bad = || {
-        UsageError(format!(
-            "--taus must be octave, decade, all, N-per-decade (e.g. 10-per-decade) or a comma-separated list of τ in seconds, got {text:?}"
-        ))
-    };
-    Ok(match t.as_str() {
-        "octave" => TauSpec::Octave,
-        "decade" => TauSpec::Decade,
-        "all" => TauSpec::All,
-        _ => {
-            if let Some(n) = t.strip_suffix("-per-decade") {
-                let n: usize = n.parse().map_err(|_| bad())?;
-                if n == 0 {
-                    return Err(bad());
-                }
-                TauSpec::PerDecade(n)
-            } else {
-                let taus = t
-                    .split(',')
-                    .map(|s| s.trim().parse::<f64>())
-                    .collect::<Result<Vec<f64>, _>>()
-                    .map_err(|_| bad())?;
-                if taus.is_empty() || taus.iter().any(|v| !(v.is_finite() && *v > 0.0)) {
-                    return Err(bad());
-                }
-                TauSpec::Seconds(taus)
-            }
-        }
-    })
+    TauSpec::parse(text).map_err(|e| UsageError(format!("--taus {e}")))
 }

@@ -274,7 +274,10 @@ fn allan(report: &mut Report, r: &NoiseResult) {
 
 /// Per column and unit, the estimators asked for (beyond the OADEV of the Allan figure).
 fn deviations(report: &mut Report, r: &NoiseResult, rate: bool) {
-    let shown = |run: &DeviationRun| !(rate && run.kind == "oadev") && !run.points.is_empty();
+    let shown = |run: &DeviationRun| {
+        let in_allan_figure = rate && run.kind == "oadev";
+        !(in_allan_figure || run.points.is_empty())
+    };
     if !r.columns.iter().any(|c| c.deviations.iter().any(shown)) {
         return;
     }
