@@ -736,7 +736,7 @@ fn rate_noise(
         })
         .collect();
     let d = DEG_PER_RAD;
-    let figure = allan_figure(oadev, fit_terms, terms.slope_readings.as_ref());
+    let figure = allan_figure(oadev, terms.fit.as_ref(), terms.slope_readings.as_ref());
     let rate = RateNoise {
         mean_deg_s: summary.mean * d,
         rms_deg_s: summary.rms * d,
@@ -772,7 +772,7 @@ fn rate_noise(
 /// `B` flat at its ADEV floor `0.664·B`.
 fn allan_figure(
     oadev: &[AllanPoint],
-    fit: Option<&Ieee952Terms>,
+    fit: Option<&ieee952::Ieee952Fit>,
     slope: Option<&Ieee952Terms>,
 ) -> AllanFigure {
     let tau_s: Vec<f64> = oadev.iter().map(|p| p.tau_s).collect();
@@ -780,7 +780,7 @@ fn allan_figure(
         .map(|fit| {
             tau_s
                 .iter()
-                .map(|&tau| model_at(fit, tau) * DEG_PER_RAD)
+                .map(|&tau| fit.model_adev(tau) * DEG_PER_RAD)
                 .collect()
         })
         .unwrap_or_default();
@@ -827,21 +827,6 @@ fn allan_figure(
         model_deg_s,
         slope_lines,
     }
-}
-
-/// The five-term model's Allan deviation at `tau_s`, SI.
-fn model_at(fit: &Ieee952Terms, tau_s: f64) -> f64 {
-    [
-        &fit.quantization,
-        &fit.angle_random_walk,
-        &fit.bias_instability,
-        &fit.rate_random_walk,
-        &fit.rate_ramp,
-    ]
-    .iter()
-    .filter_map(|o| o.map(|e| e.value * e.value * e.term.basis(tau_s)))
-    .sum::<f64>()
-    .sqrt()
 }
 
 /// The name of a Welch window as the settings show it (`hann`, `hamming`, ...).

@@ -74,15 +74,14 @@ def test_allan_white_noise_has_the_closed_form_level():
 
 
 @pytest.mark.parametrize(
-    "kind", ["tdev", "totdev", "mtotdev", "ttotdev", "htotdev", "theo1", "tierms", "mtie"]
+    "kind", ["tdev", "totdev", "mtotdev", "ttotdev", "htotdev", "tierms", "mtie"]
 )
 @pytest.mark.parametrize("data", ["freq", "phase"])
 def test_extended_estimators_match_allantools(gyro, kind, data):
-    # 1500 points keep allantools' Python loops (MTOTDEV, HTOTDEV, Theo1) to seconds.
+    # 1500 points keep allantools' Python loops (MTOTDEV, HTOTDEV) to seconds. Theo1 (its
+    # τ = 0.75·m convention) is compared with allantools through the library's goldens.
     y = gyro[:1500]
     taus = [0.01, 0.02, 0.05, 0.1, 0.2, 0.4]
-    if kind == "theo1":
-        taus = [0.75 * m / RATE_HZ for m in (2, 4, 10, 20, 40)]
     ours = gyroaid.allan(
         y, RATE_HZ, kind=kind, taus=taus, data="phase" if data == "phase" else "rate"
     )
@@ -93,8 +92,7 @@ def test_extended_estimators_match_allantools(gyro, kind, data):
     for tau in common:
         i = int(np.argmin(abs(ours.tau_s - tau)))
         j = int(np.argmin(abs(t_tau - tau)))
-        if kind != "theo1":  # allantools counts Theo1's (N - m)·m/2 inner terms
-            assert ours.n[i] == t_n[j], (kind, tau)
+        assert ours.n[i] == t_n[j], (kind, tau)
         assert ours.deviation[i] == pytest.approx(t_dev[j], rel=1e-9), (kind, tau)
 
 
