@@ -325,7 +325,7 @@ impl ColumnLogArgs {
         columns: &[String],
         progress: &dyn Progress,
     ) -> anyhow::Result<Table> {
-        self.read_rates_with(log, columns, false, progress)
+        self.read_columns(log, columns, Quantity::AngularRate, false, progress)
     }
 
     /// [`ColumnLogArgs::read_rates`]; with `allow_missing`, NaN and empty cells are read as
@@ -335,6 +335,20 @@ impl ColumnLogArgs {
         log: &str,
         columns: &[String],
         allow_missing: bool,
+        progress: &dyn Progress,
+    ) -> anyhow::Result<Table> {
+        self.read_columns(log, columns, Quantity::AngularRate, allow_missing, progress)
+    }
+
+    /// Reads the columns of `log` as `quantity` (SI; [`Quantity::Any`]: as the header's unit
+    /// says, as written without one); with `allow_gaps`, NaN, infinite and empty cells are
+    /// read as NaN instead of refused (`noise` reads a `filter --gaps fill` output).
+    pub fn read_columns(
+        &self,
+        log: &str,
+        columns: &[String],
+        quantity: Quantity,
+        allow_gaps: bool,
         progress: &dyn Progress,
     ) -> anyhow::Result<Table> {
         let options = self.read.to_options()?;
@@ -354,12 +368,8 @@ impl ColumnLogArgs {
             .iter()
             .flat_map(|c| expand_range(c))
             .map(|c| {
-                let r = ColumnRequest::parse(&c, Quantity::AngularRate)?;
-                Ok(if allow_missing {
-                    r.allow_non_finite()
-                } else {
-                    r
-                })
+                ColumnRequest::parse(&c, quantity)
+                    .map(|r| if allow_gaps { r.allow_non_finite() } else { r })
             })
             .collect::<Result<Vec<_>, InputError>>()?;
         let input = Input::from_arg(log);

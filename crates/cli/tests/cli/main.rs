@@ -7,13 +7,14 @@ mod analysis; // `noise`, `response`, `delay` against closed forms and R avar
 mod array; // `calibrate`, `array-eval` and the example platform files on real arrays
 mod bad_input; // the bad-input corpus and usage errors through the binary
 mod commands; // `simulate` → `filter` → `tune` → `reproduce` on the default platform
-mod docs;
-mod flight_logs; // issue 15: ULog and blackbox logs through the commands, against their CSV exports // the docs: every module named, nothing outside the repository, examples valid and run
+mod docs; // the docs: every module named, nothing outside the repository, examples valid and run
+mod flight_logs; // issue 15: ULog and blackbox logs through the commands, against their CSV exports
 mod hostile; // issue 17: outputs that destroy nothing, no panics, bounded messages
 mod io_corpus; // the reader on the bad- and good-input corpus
 mod io_float; // correctly rounded number decoding
 mod io_real_data; // the reader on the real recordings
 mod io_roundtrip; // CSV written and read back; failed transactions leave nothing
+mod noise_references; // `noise --data phase|frequency` against Stable32 and allantools
 mod optimal; // issue 13's targets for the model filter and smoother through filter, stabilize, response
 mod report_render; // the report in headless Chromium
 mod report_svg; // the report's SVG and HTML without a browser
