@@ -11,8 +11,11 @@
 //!    Kalman filter, the counts of missing and gated samples, and the noise levels of input and
 //!    output in the paper's sense (`RMS/√(fs/2)` after the first second, meaningful for a
 //!    static log, which [`AxisFiltered::static_ish`] judges against the gyro's specified noise).
-//! 4. On request, the data of the report's figures ([`FilterFigures`]): two seconds of input
-//!    and output, their spectra, and the response of the filter used.
+//! 4. On request, the data of the report's figures ([`FilterFigures`]): the busiest two
+//!    seconds of input and output ([`views::busiest_window`]), their spectra, spectrograms and
+//!    (with a throttle column) frequency-vs-throttle maps, the delay of the output measured by
+//!    cross-correlation beside the filter's analytic group delay, and the response of the
+//!    filter used.
 //!
 //! The result model ([`FilteredLog`]) carries its units in its field names, in degrees as a
 //! user reads them; the filtered records stay in SI.
@@ -21,12 +24,16 @@ use gyroaid_core::Axis;
 use gyroaid_core::units::{DEG_PER_RAD, RAD_PER_DEG};
 use serde::Serialize;
 
+use crate::delay;
 use crate::levels;
 use crate::platform::{FilterKind, NoiseSource, Platform};
 use crate::progress::NoProgress;
 use crate::psd::{self, WelchConfig};
 use crate::rate_filter::{self, AxisFilter, AxisNoise, RateFilterError, RateFilterSpec};
 use crate::tune::{GyroRecord, QSource};
+use crate::views::{
+    self, BusyWindow, Spectrogram, SpectrogramConfig, ThrottleMap, ThrottleMapConfig,
+};
 
 /// Where the Kalman filters' `R` and `Q` come from.
 #[derive(Clone, Debug, PartialEq)]
@@ -185,6 +192,9 @@ pub struct LogFilterInput<'a> {
     pub noise: NoiseOrigin,
     /// Whether to make the data of the report's figures.
     pub figures: bool,
+    /// A throttle column for the frequency-vs-throttle maps of the figures, sample-aligned
+    /// with the gyros: (its name, its values in its own unit).
+    pub throttle: Option<(&'a str, &'a [f64])>,
 }
 
 /// Results of one axis.
@@ -246,6 +256,72 @@ pub struct FilterFigures {
     pub bode_phase_deg: Vec<f64>,
     /// Filter label of the Bode curve.
     pub bode_label: String,
+    /// The window of the excerpt: the busiest [`EXCERPT_S`] of the record
+    /// ([`views::busiest_window`] over the mean-removed gyros); `None` when every window holds
+    /// a missing sample (the excerpt is then the two seconds after the start-up second).
+    pub window: Option<BusyWindow>,
+    /// Per axis: the spectrograms of input and output over the whole record, (°/s)²/Hz.
+    pub spectrograms: Vec<AxisSpectrograms>,
+    /// Per axis: the frequency-vs-throttle maps of input and output, (°/s)²/Hz, when a
+    /// throttle column was given and varies.
+    pub throttle_maps: Vec<AxisThrottleMaps>,
+    /// The throttle column's name, and its range over the record in its own unit.
+    pub throttle: Option<(String, f64, f64)>,
+    /// Per axis: the delay of the output behind the input, measured and analytic.
+    pub delays: Vec<AxisDelay>,
+}
+
+/// Length of the excerpt the report shows, s.
+pub const EXCERPT_S: f64 = 2.0;
+
+/// The spectrograms of one axis ([`views::spectrogram`], scipy's defaults), (°/s)²/Hz.
+#[derive(Debug, Clone)]
+pub struct AxisSpectrograms {
+    /// The axis.
+    pub axis: Axis,
+    /// The input gyro's.
+    pub input: Spectrogram,
+    /// The output's.
+    pub output: Spectrogram,
+}
+
+/// The frequency-vs-throttle maps of one axis ([`views::throttle_map`]), (°/s)²/Hz.
+#[derive(Debug, Clone)]
+pub struct AxisThrottleMaps {
+    /// The axis.
+    pub axis: Axis,
+    /// The input gyro's.
+    pub input: ThrottleMap,
+    /// The output's.
+    pub output: ThrottleMap,
+}
+
+/// The delay of one axis's output behind its input.
+#[derive(Debug, Clone, Copy, Serialize)]
+pub struct AxisDelay {
+    /// The axis.
+    pub axis: Axis,
+    /// The lag of the cross-correlation peak over the excerpt's window
+    /// ([`delay::cross_correlation_delay`], ± [`MAX_LAG_S`]), ms; `None` without a complete
+    /// window or with a flat input.
+    pub measured_ms: Option<f64>,
+    /// The gyro path's group delay `−dφ/dω` at [`low_frequency_hz`], ms (the filter's own
+    /// closed form).
+    pub gyro_path_ms: f64,
+    /// For the Kalman filters, the group delay of the whole rate response with ideal sensors,
+    /// `H_g + jω·H_α`, at the same frequency, ms (numerical derivative of the phase).
+    pub with_acceleration_ms: Option<f64>,
+    /// The frequency the analytic delays are taken at, Hz.
+    pub at_hz: f64,
+}
+
+/// The largest lag the measured delay searches, s.
+pub const MAX_LAG_S: f64 = 0.2;
+
+/// The "low frequency" of the analytic delay: `fs / 10⁴`, where every filter here is within
+/// 10⁻⁶ of its DC group delay.
+pub fn low_frequency_hz(sample_rate_hz: f64) -> f64 {
+    sample_rate_hz * 1e-4
 }
 
 /// Amplitude spectral densities of one axis's input and output.
@@ -436,7 +512,7 @@ pub fn filter_log(input: &LogFilterInput<'_>) -> Result<FilteredLog, LogFilterEr
     }
     let figures = input
         .figures
-        .then(|| figures(&axes, &gyro_cols, &outputs, &built, fs));
+        .then(|| figures(&axes, &gyro_cols, &outputs, &built, input.throttle, fs));
     Ok(FilteredLog {
         kind: input.kind,
         noise: kalman.then(|| input.noise.clone()),
@@ -510,27 +586,84 @@ fn set_levels(a: &mut AxisFiltered, platform: &Platform, gyro: &[f64], output: &
     a.output_rms_deg_s = lo.as_ref().map(|s| s.rms * DEG_PER_RAD);
 }
 
-/// The data of the report's figures: two seconds after the start-up second, the spectra of
-/// input and output (Welch, periodic Hann, 50 % overlap, after the start-up), and the gyro
-/// path's response of the first axis's filter from 0.1 Hz to 0.49·fs.
+/// The data of the report's figures: the busiest two seconds of the record (the two after the
+/// start-up second when no window is complete), the spectra of input and output (Welch,
+/// periodic Hann, 50 % overlap, after the start-up), their spectrograms and throttle maps, the
+/// delays, and the gyro path's response of the first axis's filter from 0.1 Hz to 0.49·fs.
 fn figures(
     axes: &[AxisFiltered],
     gyros: &[(Axis, &[f64])],
     outputs: &[Vec<f64>],
     filters: &[AxisFilter],
+    throttle: Option<(&str, &[f64])>,
     fs: f64,
 ) -> FilterFigures {
     let n = gyros.first().map(|g| g.1.len()).unwrap_or(0);
-    let skip = (fs as usize).min(n / 4);
-    let m = ((2.0 * fs) as usize).min(n - skip);
+    let window = busiest(gyros, fs);
+    let (skip, m) = match window {
+        Some(w) => (w.start, w.end - w.start),
+        None => {
+            let skip = (fs as usize).min(n / 4);
+            (skip, ((EXCERPT_S * fs) as usize).min(n - skip))
+        }
+    };
     let mut p = FilterFigures {
         excerpt_time_s: (0..m).map(|k| (skip + k) as f64 / fs).collect(),
+        window,
         ..FilterFigures::default()
     };
     let deg = |v: &[f64]| v.iter().map(|x| x * DEG_PER_RAD).collect::<Vec<f64>>();
-    for ((axis, g), out) in gyros.iter().zip(outputs) {
+    let deg2 = DEG_PER_RAD * DEG_PER_RAD;
+    let throttle_range = throttle.and_then(|(name, t)| {
+        let (lo, hi) = t
+            .iter()
+            .filter(|v| v.is_finite())
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &v| {
+                (lo.min(v), hi.max(v))
+            });
+        (hi > lo).then(|| (name.to_string(), lo, hi))
+    });
+    for (((axis, g), out), filter) in gyros.iter().zip(outputs).zip(filters) {
         p.excerpt
             .push((*axis, deg(&g[skip..skip + m]), deg(&out[skip..skip + m])));
+        let spectrogram = |x: &[f64]| {
+            views::spectrogram(x, fs, &SpectrogramConfig::default(), &NoProgress)
+                .ok()
+                .map(|mut s| {
+                    s.power.iter_mut().for_each(|v| *v *= deg2);
+                    s
+                })
+        };
+        if let (Some(input), Some(output)) = (spectrogram(g), spectrogram(out)) {
+            p.spectrograms.push(AxisSpectrograms {
+                axis: *axis,
+                input,
+                output,
+            });
+        }
+        if let (Some((_, lo, hi)), Some((_, t))) = (&throttle_range, throttle) {
+            let cfg = ThrottleMapConfig {
+                throttle_min: *lo,
+                throttle_max: *hi,
+                ..ThrottleMapConfig::default()
+            };
+            let map = |x: &[f64]| {
+                views::throttle_map(x, t, fs, &cfg, &NoProgress)
+                    .ok()
+                    .map(|mut m| {
+                        m.power.iter_mut().for_each(|v| *v *= deg2);
+                        m
+                    })
+            };
+            if let (Some(input), Some(output)) = (map(g), map(out)) {
+                p.throttle_maps.push(AxisThrottleMaps {
+                    axis: *axis,
+                    input,
+                    output,
+                });
+            }
+        }
+        p.delays.push(axis_delay(*axis, filter, g, out, window, fs));
         let (gi, go) = (settled(g, fs), settled(out, fs));
         if gi.len() >= 64 && go.len() >= 64 {
             let nperseg = ((fs * 4.0) as usize)
@@ -576,5 +709,61 @@ fn figures(
         }
         p.bode_label = format!("{} (axis {})", a.filter, a.axis);
     }
+    p.throttle = throttle_range.filter(|_| !p.throttle_maps.is_empty());
     p
+}
+
+/// The busiest [`EXCERPT_S`] of the gyros, their means removed (a gyro's bias is not motion).
+fn busiest(gyros: &[(Axis, &[f64])], fs: f64) -> Option<BusyWindow> {
+    let centred: Vec<Vec<f64>> = gyros
+        .iter()
+        .map(|(_, g)| {
+            let finite = g.iter().filter(|v| v.is_finite());
+            let count = finite.clone().count().max(1);
+            let mean = finite.sum::<f64>() / count as f64;
+            g.iter().map(|v| v - mean).collect()
+        })
+        .collect();
+    let refs: Vec<&[f64]> = centred.iter().map(Vec::as_slice).collect();
+    views::busiest_window(&refs, fs, EXCERPT_S).ok()
+}
+
+/// The measured and analytic delay of one axis ([`AxisDelay`]).
+fn axis_delay(
+    axis: Axis,
+    filter: &AxisFilter,
+    gyro: &[f64],
+    output: &[f64],
+    window: Option<BusyWindow>,
+    fs: f64,
+) -> AxisDelay {
+    let at_hz = low_frequency_hz(fs);
+    let measured_ms = window.and_then(|w| {
+        let (x, y) = (&gyro[w.start..w.end], &output[w.start..w.end]);
+        if !y.iter().all(|v| v.is_finite()) {
+            return None;
+        }
+        let max_lag_s = MAX_LAG_S.min(0.25 * (w.end - w.start) as f64 / fs);
+        delay::cross_correlation_delay(x, y, fs, max_lag_s)
+            .ok()
+            .filter(|d| d.is_finite())
+            .map(|d| d * 1e3)
+    });
+    let with_acceleration_ms = filter.accel_response(at_hz).map(|_| {
+        // The rate reaches the output through the gyro and, as jω·rate, through α.
+        let phase = |f: f64| {
+            let g = filter.gyro_response(f).h;
+            let a = filter.accel_response(f).map_or(g * 0.0, |r| r.h);
+            (g + a * num_complex::Complex64::new(0.0, std::f64::consts::TAU * f)).arg()
+        };
+        let df = at_hz * 1e-3;
+        -(phase(at_hz + df) - phase(at_hz - df)) / (std::f64::consts::TAU * 2.0 * df) * 1e3
+    });
+    AxisDelay {
+        axis,
+        measured_ms,
+        gyro_path_ms: filter.gyro_response(at_hz).group_delay_s * 1e3,
+        with_acceleration_ms,
+        at_hz,
+    }
 }

@@ -494,6 +494,25 @@ impl<'a> SegmentPsd<'a> {
         }
     }
 
+    /// The periodograms of segments `0..segments`, segment-major (`nbins` per segment), in
+    /// parallel, one progress unit per segment. A segment holding a non-finite sample is a row
+    /// of NaN: Welch's input is checked finite beforehand, the spectrogram shows gaps so.
+    pub(crate) fn all_rows(&self, segments: usize, progress: &dyn Progress) -> Vec<f64> {
+        let mut all = vec![0.0; segments * self.nbins];
+        all.par_chunks_mut(self.nbins).enumerate().for_each_init(
+            || self.buffers(),
+            |buffers, (k, out)| {
+                if self.samples(k).iter().all(|v| v.is_finite()) {
+                    self.power(k, buffers, out);
+                } else {
+                    out.fill(f64::NAN);
+                }
+                progress.advance(1);
+            },
+        );
+        all
+    }
+
     /// The periodogram of segment `k` into `out` (`nbins` long).
     pub(crate) fn power(&self, k: usize, b: &mut SegmentBuffers, out: &mut [f64]) {
         let n = self.nperseg;
@@ -571,14 +590,7 @@ fn estimate(
             total
         }
         Average::Median => {
-            let mut all = vec![0.0; segments * nbins];
-            all.par_chunks_mut(nbins).enumerate().for_each_init(
-                || seg.buffers(),
-                |buffers, (k, out)| {
-                    seg.power(k, buffers, out);
-                    progress.advance(1);
-                },
-            );
+            let all = seg.all_rows(segments, progress);
             let bias = median_bias(segments);
             let mut column = vec![0.0; segments];
             (0..nbins)

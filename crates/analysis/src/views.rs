@@ -33,7 +33,6 @@
 //! Sums slide in `O(n)` and are recomputed exactly every window length, so rounding does not
 //! build up along a long record.
 
-use rayon::prelude::*;
 use serde::Serialize;
 
 use crate::progress::Progress;
@@ -178,18 +177,7 @@ pub fn spectrogram(
     let step = nperseg - noverlap;
     let nbins = seg.nbins;
     progress.start(segments as u64, "spectrogram");
-    let mut power = vec![0.0; segments * nbins];
-    power.par_chunks_mut(nbins).enumerate().for_each_init(
-        || seg.buffers(),
-        |buffers, (k, out)| {
-            if seg.samples(k).iter().all(|v| v.is_finite()) {
-                seg.power(k, buffers, out);
-            } else {
-                out.fill(f64::NAN);
-            }
-            progress.advance(1);
-        },
-    );
+    let power = seg.all_rows(segments, progress);
     progress.finish();
     let missing_segments = (0..segments).filter(|&k| power[k * nbins].is_nan()).count();
     Ok(Spectrogram {

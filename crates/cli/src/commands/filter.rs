@@ -114,6 +114,10 @@ pub struct Args {
     /// Also write an HTML report: time series, spectra before and after, Bode plot.
     #[arg(long, value_name = "FILE.html")]
     pub report: Option<PathBuf>,
+    /// A throttle column for the report's frequency-vs-throttle maps (`rcCommand[3]`), read
+    /// as a plain number in its own unit and binned over its range in the log.
+    #[arg(long, value_name = "COLUMN", requires = "report")]
+    pub throttle_column: Option<String>,
     /// How the log is read.
     #[command(flatten)]
     pub read: PlatformLogArgs,
@@ -170,6 +174,11 @@ pub fn run(args: &Args, ctx: &Context) -> anyhow::Result<()> {
     let mut requests: Vec<ColumnRequest> = gyros.iter().map(|(_, r)| r.clone()).collect();
     requests.extend(alphas.iter().map(|(_, r)| r.clone()));
     requests.extend(accels.iter().cloned());
+    let throttle = match &args.throttle_column {
+        Some(c) => Some(ColumnRequest::parse(c, Quantity::Any)?.allow_non_finite()),
+        None => None,
+    };
+    requests.extend(throttle.iter().cloned());
 
     let progress = ctx.progress();
     let table = read_platform_log(&input, &requests, &platform, &args.read, progress.as_ref())?;
@@ -221,6 +230,7 @@ pub fn run(args: &Args, ctx: &Context) -> anyhow::Result<()> {
         acceleration,
         noise,
         figures: args.report.is_some(),
+        throttle: throttle.as_ref().map(|r| (r.spec.as_str(), column(r))),
     })
     .map_err(|e| match e {
         LogFilterError::SpecNoise { .. } => {

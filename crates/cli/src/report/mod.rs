@@ -68,8 +68,8 @@ mod svg;
 mod ticks;
 
 pub use plot::{
-    Anchor, Axis, BarGroup, Bars, Color, Dash, Density, FIGURE_WIDTH_PX, Figure, Marker, PALETTE,
-    Panel, Scale, Series, power_unit,
+    Anchor, Axis, BarGroup, Bars, Color, Dash, Density, FIGURE_WIDTH_PX, Figure, HeatMap, Marker,
+    PALETTE, Panel, Scale, Series, power_unit,
 };
 pub use svg::escape;
 

@@ -427,12 +427,216 @@ pub(crate) enum Annotation {
     },
 }
 
+/// A heat map: one value per cell of a grid over the panel's x and y, coloured through a
+/// colour bar (a [`Axis`] of its own: label, unit, linear or log scale, range) drawn right of
+/// the panel. Spectrograms (time × frequency) and frequency-vs-throttle maps.
+///
+/// Cells are `[x_edges[i], x_edges[i+1]] × [y_edges[j], y_edges[j+1]]` with value
+/// `values[i · n_y + j]` (x-major: one column of the grid after the other, as a spectrogram
+/// stores one periodogram per segment). Non-finite values, and values ≤ 0 on a log colour
+/// scale, are gaps (not drawn). The automatic colour range spans the finite values, on a log
+/// scale at most [`HeatMap::DEFAULT_DECADES`] decades below the largest (change it with
+/// [`Axis::max_decades`]); values beyond the range take the end colours. The colours are
+/// viridis (perceptually uniform, readable in grey and under colour-vision deficiencies) in
+/// [`HeatMap::LEVELS`] steps. For display, a grid wider than [`HeatMap::MAX_COLUMNS`] or taller
+/// than [`HeatMap::MAX_ROWS`] is drawn with neighbouring cells merged, each merged cell the
+/// mean of the finite values it covers (for a spectrogram: the mean periodogram, the Welch
+/// estimate over that span).
+#[derive(Debug, Clone, PartialEq)]
+pub struct HeatMap {
+    pub(crate) x_edges: Vec<f64>,
+    pub(crate) y_edges: Vec<f64>,
+    pub(crate) values: Vec<f64>,
+    pub(crate) color: Axis,
+}
+
+impl HeatMap {
+    /// Colour steps of the map and its bar.
+    pub const LEVELS: usize = 64;
+    /// Default depth of an automatic log colour range, decades (60 dB of power).
+    pub const DEFAULT_DECADES: f64 = 6.0;
+    /// Widest grid drawn cell by cell.
+    pub const MAX_COLUMNS: usize = 240;
+    /// Tallest grid drawn cell by cell.
+    pub const MAX_ROWS: usize = 160;
+
+    /// A map over the given cell edges (`n_x + 1` and `n_y + 1` of them, increasing);
+    /// `values` is x-major, `n_x · n_y` long (missing values are gaps, extra ones ignored).
+    pub fn new(x_edges: &[f64], y_edges: &[f64], values: &[f64], color: Axis) -> Self {
+        let (nx, ny) = (
+            x_edges.len().saturating_sub(1),
+            y_edges.len().saturating_sub(1),
+        );
+        let mut v = values[..values.len().min(nx * ny)].to_vec();
+        v.resize(nx * ny, f64::NAN);
+        HeatMap {
+            x_edges: x_edges.to_vec(),
+            y_edges: y_edges.to_vec(),
+            values: v,
+            color,
+        }
+    }
+
+    /// A map over cell centres (segment times, bin frequencies): the edges lie half-way
+    /// between centres and half a step beyond the first and last.
+    pub fn from_centres(x: &[f64], y: &[f64], values: &[f64], color: Axis) -> Self {
+        HeatMap::new(&edges_of(x), &edges_of(y), values, color)
+    }
+
+    /// Number of columns (cells along x).
+    pub fn n_x(&self) -> usize {
+        self.x_edges.len().saturating_sub(1)
+    }
+
+    /// Number of rows (cells along y).
+    pub fn n_y(&self) -> usize {
+        self.y_edges.len().saturating_sub(1)
+    }
+
+    /// The value of cell (`i` along x, `j` along y).
+    pub fn value(&self, i: usize, j: usize) -> f64 {
+        self.values[i * self.n_y() + j]
+    }
+
+    /// The grid as drawn: x edges, y edges and x-major values after merging groups of cells
+    /// (the type's docs); the grid itself when it is small enough.
+    pub fn display_grid(&self) -> (Vec<f64>, Vec<f64>, Vec<f64>) {
+        let h = self;
+        let (nx, ny) = (h.n_x(), h.n_y());
+        let gx = nx.div_ceil(HeatMap::MAX_COLUMNS).max(1);
+        let gy = ny.div_ceil(HeatMap::MAX_ROWS).max(1);
+        let group_edges = |e: &[f64], n: usize, g: usize| -> Vec<f64> {
+            let mut out: Vec<f64> = (0..n.div_ceil(g)).map(|k| e[k * g]).collect();
+            if n > 0 {
+                out.push(e[n]);
+            }
+            out
+        };
+        let (xe, ye) = (
+            group_edges(&h.x_edges, nx, gx),
+            group_edges(&h.y_edges, ny, gy),
+        );
+        let (dx, dy) = (nx.div_ceil(gx), ny.div_ceil(gy));
+        let mut values = Vec::with_capacity(dx * dy);
+        for i in 0..dx {
+            for j in 0..dy {
+                let (mut sum, mut count) = (0.0, 0usize);
+                for ii in i * gx..((i + 1) * gx).min(nx) {
+                    for jj in j * gy..((j + 1) * gy).min(ny) {
+                        let v = h.value(ii, jj);
+                        if v.is_finite() {
+                            sum += v;
+                            count += 1;
+                        }
+                    }
+                }
+                values.push(if count == 0 {
+                    f64::NAN
+                } else {
+                    sum / count as f64
+                });
+            }
+        }
+        (xe, ye, values)
+    }
+
+    /// The colour bar's axis.
+    pub fn color_axis(&self) -> &Axis {
+        &self.color
+    }
+
+    /// The colour range: fixed, or fitted to the finite values (see the type's docs).
+    pub fn color_range(&self) -> (f64, f64) {
+        let log = self.color.scale == Scale::Log;
+        if let Some((lo, hi)) = self.color.range {
+            return crate::report::ticks::sanitize_range(lo, hi, log);
+        }
+        let usable = |v: &&f64| v.is_finite() && (!log || **v > 0.0);
+        let hi = self
+            .values
+            .iter()
+            .filter(usable)
+            .fold(f64::NEG_INFINITY, |a, &b| a.max(b));
+        let mut lo = self
+            .values
+            .iter()
+            .filter(usable)
+            .fold(f64::INFINITY, |a, &b| a.min(b));
+        if log {
+            let decades = self.color.max_decades.unwrap_or(Self::DEFAULT_DECADES);
+            lo = lo.max(hi / 10f64.powf(decades));
+        }
+        crate::report::ticks::sanitize_range(lo, hi, log)
+    }
+
+    /// The colour step (`0..LEVELS`) of `v` in the range `(lo, hi)`; `None` for a gap.
+    pub fn level(&self, v: f64, (lo, hi): (f64, f64)) -> Option<usize> {
+        let log = self.color.scale == Scale::Log;
+        if !v.is_finite() || (log && v <= 0.0) {
+            return None;
+        }
+        let u = if log {
+            (v.log10() - lo.log10()) / (hi.log10() - lo.log10())
+        } else {
+            (v - lo) / (hi - lo)
+        };
+        let u = if u.is_finite() {
+            u.clamp(0.0, 1.0)
+        } else {
+            0.5
+        };
+        Some((u * (Self::LEVELS - 1) as f64).round() as usize)
+    }
+
+    /// The colour of step `level` (viridis, `0` darkest).
+    pub fn level_color(level: usize) -> Color {
+        viridis(level.min(Self::LEVELS - 1) as f64 / (Self::LEVELS - 1) as f64)
+    }
+}
+
+/// Cell edges around centres: midpoints, and half a step beyond the ends (one centre: ± ½).
+fn edges_of(c: &[f64]) -> Vec<f64> {
+    match c.len() {
+        0 => Vec::new(),
+        1 => vec![c[0] - 0.5, c[0] + 0.5],
+        n => {
+            let mut e = Vec::with_capacity(n + 1);
+            e.push(c[0] - (c[1] - c[0]) / 2.0);
+            e.extend(c.windows(2).map(|w| (w[0] + w[1]) / 2.0));
+            e.push(c[n - 1] + (c[n - 1] - c[n - 2]) / 2.0);
+            e
+        }
+    }
+}
+
+/// Viridis (matplotlib's), linear between nine stops at `u = 0, 1/8, …, 1`.
+fn viridis(u: f64) -> Color {
+    const STOPS: [(u8, u8, u8); 9] = [
+        (0x44, 0x01, 0x54),
+        (0x47, 0x2c, 0x7a),
+        (0x3b, 0x51, 0x8b),
+        (0x2c, 0x71, 0x8e),
+        (0x21, 0x90, 0x8d),
+        (0x27, 0xad, 0x81),
+        (0x5c, 0xc8, 0x63),
+        (0xaa, 0xdc, 0x32),
+        (0xfd, 0xe7, 0x25),
+    ];
+    let x = u.clamp(0.0, 1.0) * 8.0;
+    let i = (x.floor() as usize).min(7);
+    let f = x - i as f64;
+    let (a, b) = (STOPS[i], STOPS[i + 1]);
+    let mix = |p: u8, q: u8| (p as f64 + (q as f64 - p as f64) * f).round() as u8;
+    Color::rgb(mix(a.0, b.0), mix(a.1, b.1), mix(a.2, b.2))
+}
+
 /// One plot area with its y axis; the x axis belongs to the [`Figure`].
 #[derive(Debug, Clone, PartialEq)]
 pub struct Panel {
     pub(crate) y: Axis,
     pub(crate) series: Vec<Series>,
     pub(crate) bars: Option<Bars>,
+    pub(crate) heat: Option<HeatMap>,
     pub(crate) notes: Vec<Annotation>,
     pub(crate) height: Option<f64>,
 }
@@ -512,6 +716,12 @@ impl Panel {
         if let Some(b) = self.bars.as_mut() {
             b.value_digits = Some(digits);
         }
+        self
+    }
+
+    /// Sets the panel's heat map (drawn under its series, with a colour bar at the right).
+    pub fn heat_map(&mut self, heat: HeatMap) -> &mut Self {
+        self.heat = Some(heat);
         self
     }
 
@@ -696,6 +906,32 @@ impl Figure {
         self
     }
 
+    /// A heat map figure: `heat` over axes `x` and `y`, both fitted tightly to its cells.
+    pub fn heat_map(title: impl Into<String>, x: Axis, y: Axis, heat: HeatMap) -> Self {
+        let mut f = Figure::new(title, x.tight());
+        f.panel(y.tight()).heat_map(heat);
+        f
+    }
+
+    /// A spectrogram: time in s along x, frequency in Hz along y (linear), power spectral
+    /// density on a log colour scale in `power_unit(unit)` ([`power_unit`]). `power` is
+    /// time-major (one periodogram per segment), as `gyroaid_analysis::views` stores it.
+    pub fn spectrogram(
+        title: impl Into<String>,
+        time_s: &[f64],
+        frequency_hz: &[f64],
+        power: &[f64],
+        unit: &str,
+    ) -> Self {
+        let color = Axis::log("Power spectral density", power_unit(unit));
+        Figure::heat_map(
+            title,
+            Axis::time_s(),
+            Axis::linear("Frequency", "Hz"),
+            HeatMap::from_centres(time_s, frequency_hz, power, color),
+        )
+    }
+
     /// A grouped bar chart over the given categories (e.g. one per filter), y axis from zero.
     /// Add groups with [`Panel::bar_group`] on [`Figure::plot`].
     pub fn bars<S: AsRef<str>>(title: impl Into<String>, categories: &[S], y: Axis) -> Self {
@@ -715,6 +951,7 @@ impl Figure {
             y,
             series: Vec::new(),
             bars: None,
+            heat: None,
             notes: Vec::new(),
             height: None,
         });

@@ -5,6 +5,7 @@
 //! the pieces together.
 
 mod draw;
+mod heat;
 mod scale;
 mod style;
 
@@ -17,6 +18,7 @@ use draw::{
     PanelCtx, draw_categories, draw_content, draw_frame_and_y, draw_grid, draw_legend, draw_notes,
     draw_xticks,
 };
+use heat::{ColorScale, draw_cells, draw_colorbar};
 use scale::{Extent, Map, Rect, axis_ticks, resolve_range};
 use style::*;
 
@@ -27,6 +29,7 @@ struct PanelLayout {
     ymap: Map,
     yticks: TickSet,
     rect: Rect,
+    color: Option<ColorScale>,
 }
 
 impl Figure {
@@ -93,6 +96,11 @@ fn x_range(fig: &Figure) -> (f64, f64) {
                 xext.add(*x, xlog);
             }
         }
+        if let Some(h) = &p.heat {
+            for &x in [h.x_edges.first(), h.x_edges.last()].into_iter().flatten() {
+                xext.add(x, xlog);
+            }
+        }
     }
     resolve_range(&fig.x, xext, 0.02)
 }
@@ -138,6 +146,11 @@ fn y_ranges(fig: &Figure, xlo: f64, xhi: f64) -> Vec<(f64, f64)> {
         for n in &p.notes {
             if let Annotation::HLine { y, .. } = n {
                 ext.add(*y, ylog);
+            }
+        }
+        if let Some(h) = &p.heat {
+            for &y in [h.y_edges.first(), h.y_edges.last()].into_iter().flatten() {
+                ext.add(y, ylog);
             }
         }
         let pad = if bar_labels { 0.12 } else { 0.05 };
@@ -201,7 +214,17 @@ impl FigureLayout {
         // At least 76 px, so that the plot areas of most figures line up down the page.
         let left =
             (8.0 + if any_ytitle { AXIS_FONT + 8.0 } else { 0.0 } + max_ylabel + 9.0).max(76.0);
-        let right = 22.0;
+        let colors: Vec<Option<ColorScale>> = fig
+            .panels
+            .iter()
+            .zip(&heights)
+            .map(|(p, &h)| p.heat.as_ref().map(|heat| ColorScale::of(heat, h)))
+            .collect();
+        let right = colors
+            .iter()
+            .flatten()
+            .map(|c| c.width() + 8.0)
+            .fold(22.0f64, f64::max);
         let pw = (w - left - right).max(50.0);
 
         let legend_rows = legend_rows(entries, pw);
@@ -258,6 +281,7 @@ impl FigureLayout {
                     p1: y,
                 },
                 yticks: yticks[i].clone(),
+                color: colors[i].clone(),
                 rect: Rect {
                     x0: left,
                     y0: y,
@@ -379,8 +403,17 @@ fn draw_figure(
             styles,
         };
         draw_grid(&mut o, &ctx, xticks, &l.yticks, is_bars);
-        let drew = draw_content(&mut o, &ctx, p, band);
+        let mut drew = false;
+        if let (Some(h), Some(cs)) = (&p.heat, &l.color) {
+            let _ = write!(o, "<g clip-path=\"url(#{id}-c{i})\">");
+            drew |= draw_cells(&mut o, &ctx, h, cs);
+            o.push_str("</g>");
+        }
+        drew |= draw_content(&mut o, &ctx, p, band);
         draw_frame_and_y(&mut o, &ctx, &l.yticks, &p.y, left);
+        if let Some(cs) = &l.color {
+            draw_colorbar(&mut o, l.rect, cs);
+        }
         draw_notes(&mut o, &ctx, p);
         if !drew {
             let _ = write!(
