@@ -348,6 +348,69 @@ pub fn cross_correlation_delay(
     Ok(lag / sample_rate_hz)
 }
 
+/// The lag of `y` behind `x` over the samples `start..end` of both, s: the cross-correlation
+/// of `x[start..end]` with `y` shifted by every lag within `± max_lag_s`, in "valid" mode —
+/// every lag sums over the same samples (the window shrunk at a record edge so that the
+/// shifted `y` stays inside the record), so, unlike a biased or unbiased estimate over one
+/// window, no lag is favoured by how many products it has. Means over the window are
+/// removed; the peak is refined by a parabola. For a slow signal through a low-pass this is the
+/// filter's low-frequency group delay. Every sample used must be finite.
+pub fn window_cross_correlation_delay(
+    x: &[f64],
+    y: &[f64],
+    start: usize,
+    end: usize,
+    sample_rate_hz: f64,
+    max_lag_s: f64,
+) -> Result<f64, DelayError> {
+    if x.len() != y.len() {
+        return Err(DelayError::LengthMismatch(x.len(), y.len()));
+    }
+    if !(max_lag_s.is_finite() && max_lag_s > 0.0) {
+        return Err(DelayError::OutOfRange {
+            parameter: "max_lag_s",
+            value: max_lag_s,
+            allowed: "finite and > 0",
+        });
+    }
+    let n = x.len();
+    let lag = (max_lag_s * sample_rate_hz).ceil() as usize;
+    let (a, b) = (start.max(lag), end.min(n.saturating_sub(lag)));
+    if lag == 0 || b < a + 3 {
+        return Err(DelayError::OutOfRange {
+            parameter: "max_lag_s",
+            value: max_lag_s,
+            allowed: "at least one sample, and the window longer than the lags beyond it",
+        });
+    }
+    let (wx, wy) = (&x[a..b], &y[a - lag..b + lag]);
+    if !(wx.iter().all(|v| v.is_finite()) && wy.iter().all(|v| v.is_finite())) {
+        return Err(DelayError::NoSignal { freq_hz: 0.0 });
+    }
+    let mx = wx.iter().sum::<f64>() / wx.len() as f64;
+    let my = y[a..b].iter().sum::<f64>() / wx.len() as f64;
+    let values: Vec<f64> = (0..=2 * lag)
+        .map(|k| {
+            wx.iter()
+                .zip(&wy[k..])
+                .map(|(p, q)| (p - mx) * (q - my))
+                .sum::<f64>()
+        })
+        .collect();
+    let best = (0..values.len())
+        .max_by(|&i, &j| values[i].total_cmp(&values[j]))
+        .ok_or(DelayError::NoSignal { freq_hz: 0.0 })?;
+    let mut at = best as f64 - lag as f64;
+    if best > 0 && best + 1 < values.len() {
+        let (p, q, r) = (values[best - 1], values[best], values[best + 1]);
+        let denom = p - 2.0 * q + r;
+        if denom != 0.0 {
+            at += 0.5 * (p - r) / denom;
+        }
+    }
+    Ok(at / sample_rate_hz)
+}
+
 /// The delays of several signals behind one reference: what `gyroaid delay` measures.
 #[derive(Debug, Clone, Serialize)]
 pub struct DelayMeasurement {

@@ -302,8 +302,8 @@ pub struct AxisDelay {
     /// The axis.
     pub axis: Axis,
     /// The lag of the cross-correlation peak over the excerpt's window
-    /// ([`delay::cross_correlation_delay`], ± [`MAX_LAG_S`]), ms; `None` without a complete
-    /// window or with a flat input.
+    /// ([`delay::window_cross_correlation_delay`], ± [`MAX_LAG_S`]), ms; `None` without a
+    /// complete window or with missing samples within the lags around it.
     pub measured_ms: Option<f64>,
     /// The gyro path's group delay `−dφ/dω` at [`low_frequency_hz`], ms (the filter's own
     /// closed form).
@@ -739,12 +739,8 @@ fn axis_delay(
 ) -> AxisDelay {
     let at_hz = low_frequency_hz(fs);
     let measured_ms = window.and_then(|w| {
-        let (x, y) = (&gyro[w.start..w.end], &output[w.start..w.end]);
-        if !y.iter().all(|v| v.is_finite()) {
-            return None;
-        }
         let max_lag_s = MAX_LAG_S.min(0.25 * (w.end - w.start) as f64 / fs);
-        delay::cross_correlation_delay(x, y, fs, max_lag_s)
+        delay::window_cross_correlation_delay(gyro, output, w.start, w.end, fs, max_lag_s)
             .ok()
             .filter(|d| d.is_finite())
             .map(|d| d * 1e3)

@@ -15,3 +15,4 @@ mod io_real_data; // the reader on the real recordings
 mod io_roundtrip; // CSV written and read back; failed transactions leave nothing
 mod report_render; // the report in headless Chromium
 mod report_svg; // the report's SVG and HTML without a browser
+mod report_views; // heat maps, the log colour bar, the filter report's spectrograms, throttle maps and delays
