@@ -299,16 +299,7 @@ pub fn cross_correlation_delay(
     sample_rate_hz: f64,
     max_lag_s: f64,
 ) -> Result<f64, DelayError> {
-    if x.len() != y.len() {
-        return Err(DelayError::LengthMismatch(x.len(), y.len()));
-    }
-    if !(max_lag_s.is_finite() && max_lag_s > 0.0) {
-        return Err(DelayError::OutOfRange {
-            parameter: "max_lag_s",
-            value: max_lag_s,
-            allowed: "finite and > 0",
-        });
-    }
+    check_lag_inputs(x, y, max_lag_s)?;
     let n = x.len();
     let max_lag = ((max_lag_s * sample_rate_hz).ceil() as usize).min(n.saturating_sub(2));
     if max_lag == 0 {
@@ -332,20 +323,8 @@ pub fn cross_correlation_delay(
         // peak of a slow signal on a short record toward longer lags.
         s / n as f64
     };
-    let lags: Vec<isize> = (-(max_lag as isize)..=max_lag as isize).collect();
-    let values: Vec<f64> = lags.iter().map(|&l| corr(l)).collect();
-    let best = (0..values.len())
-        .max_by(|&a, &b| values[a].total_cmp(&values[b]))
-        .ok_or(DelayError::NoSignal { freq_hz: 0.0 })?;
-    let mut lag = lags[best] as f64;
-    if best > 0 && best + 1 < values.len() {
-        let (a, b, c) = (values[best - 1], values[best], values[best + 1]);
-        let denom = a - 2.0 * b + c;
-        if denom != 0.0 {
-            lag += 0.5 * (a - c) / denom;
-        }
-    }
-    Ok(lag / sample_rate_hz)
+    let values: Vec<f64> = (-(max_lag as isize)..=max_lag as isize).map(corr).collect();
+    Ok((parabolic_peak(&values)? - max_lag as f64) / sample_rate_hz)
 }
 
 /// The lag of `y` behind `x` over the samples `start..end` of both, s: the cross-correlation
@@ -363,16 +342,7 @@ pub fn window_cross_correlation_delay(
     sample_rate_hz: f64,
     max_lag_s: f64,
 ) -> Result<f64, DelayError> {
-    if x.len() != y.len() {
-        return Err(DelayError::LengthMismatch(x.len(), y.len()));
-    }
-    if !(max_lag_s.is_finite() && max_lag_s > 0.0) {
-        return Err(DelayError::OutOfRange {
-            parameter: "max_lag_s",
-            value: max_lag_s,
-            allowed: "finite and > 0",
-        });
-    }
+    check_lag_inputs(x, y, max_lag_s)?;
     let n = x.len();
     let lag = (max_lag_s * sample_rate_hz).ceil() as usize;
     let (a, b) = (start.max(lag), end.min(n.saturating_sub(lag)));
@@ -397,18 +367,38 @@ pub fn window_cross_correlation_delay(
                 .sum::<f64>()
         })
         .collect();
+    Ok((parabolic_peak(&values)? - lag as f64) / sample_rate_hz)
+}
+
+fn check_lag_inputs(x: &[f64], y: &[f64], max_lag_s: f64) -> Result<(), DelayError> {
+    if x.len() != y.len() {
+        return Err(DelayError::LengthMismatch(x.len(), y.len()));
+    }
+    if !(max_lag_s.is_finite() && max_lag_s > 0.0) {
+        return Err(DelayError::OutOfRange {
+            parameter: "max_lag_s",
+            value: max_lag_s,
+            allowed: "finite and > 0",
+        });
+    }
+    Ok(())
+}
+
+/// The index of the largest of `values`, refined by the parabola through it and its two
+/// neighbours (sub-sample).
+fn parabolic_peak(values: &[f64]) -> Result<f64, DelayError> {
     let best = (0..values.len())
-        .max_by(|&i, &j| values[i].total_cmp(&values[j]))
+        .max_by(|&a, &b| values[a].total_cmp(&values[b]))
         .ok_or(DelayError::NoSignal { freq_hz: 0.0 })?;
-    let mut at = best as f64 - lag as f64;
+    let mut at = best as f64;
     if best > 0 && best + 1 < values.len() {
-        let (p, q, r) = (values[best - 1], values[best], values[best + 1]);
-        let denom = p - 2.0 * q + r;
+        let (a, b, c) = (values[best - 1], values[best], values[best + 1]);
+        let denom = a - 2.0 * b + c;
         if denom != 0.0 {
-            at += 0.5 * (p - r) / denom;
+            at += 0.5 * (a - c) / denom;
         }
     }
-    Ok(at / sample_rate_hz)
+    Ok(at)
 }
 
 /// The delays of several signals behind one reference: what `gyroaid delay` measures.
