@@ -18,3 +18,4 @@ mod noise_references; // `noise --data phase|frequency` against Stable32 and all
 mod optimal; // issue 13's targets for the model filter and smoother through filter, stabilize, response
 mod report_render; // the report in headless Chromium
 mod report_svg; // the report's SVG and HTML without a browser
+mod report_views; // heat maps, the log colour bar, the filter report's spectrograms, throttle maps and delays
