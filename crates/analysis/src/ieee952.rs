@@ -145,9 +145,9 @@ impl Term {
     /// `value ± uncertainty unit` in datasheet units.
     fn describe_si(self, value: f64, uncertainty: f64) -> String {
         format!(
-            "{:.4} ± {:.4} {}",
-            self.display_value(value),
-            self.display_value(uncertainty),
+            "{} ± {} {}",
+            significant(self.display_value(value)),
+            significant(self.display_value(uncertainty)),
             self.display_unit()
         )
     }
@@ -161,6 +161,20 @@ impl Term {
             Term::RateRandomWalk => Some(3.0),
             Term::RateRamp => Some(2f64.sqrt()),
         }
+    }
+}
+
+/// `v` to 4 significant digits, in exponent form outside 1e-3..1e5: a note's number says no
+/// more than the estimate knows (and reads the same from a log's f32 and its decimal export).
+fn significant(v: f64) -> String {
+    if v == 0.0 || !v.is_finite() {
+        return format!("{v}");
+    }
+    let e = v.abs().log10().floor() as i32;
+    if (-3..5).contains(&e) {
+        format!("{:.*}", (3 - e).max(0) as usize, v)
+    } else {
+        format!("{v:.3e}")
     }
 }
 

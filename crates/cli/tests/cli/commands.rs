@@ -314,13 +314,13 @@ fn filter_noise_levels_of_a_static_log_match_the_paper() {
     let zero = vec![0.0; a.len()];
     let rms = rms_diff(a, &zero, 0);
     assert!((rms / q0.sqrt() - 1.0).abs() < 0.10, "{rms}");
-    // The report: one self-contained page with the five figures.
+    // The report: one self-contained page with its nine figures.
     let html = std::fs::read_to_string(&report).unwrap();
     assert!(html.starts_with("<!DOCTYPE html>"));
     assert_eq!(
         html.matches("<svg").count(),
-        5,
-        "2 time series, 2 spectra, 1 Bode"
+        9,
+        "2 time series, 2 spectra, 1 Bode, 2 axes × spectrograms before and after"
     );
     assert!(!html.contains("http://") || html.contains("http://www.w3.org/2000/svg"));
 }
