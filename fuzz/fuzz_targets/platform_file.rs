@@ -20,7 +20,10 @@ fuzz_target!(|data: &[u8]| {
                     &n,
                     platform.sample_rate_hz,
                 );
-                let _ = spec.build(platform.sample_rate_hz);
+                // `None`: the platform's filter is a model filter, designed elsewhere.
+                if let Some(spec) = spec {
+                    let _ = spec.build(platform.sample_rate_hz);
+                }
             }
         }
     }
