@@ -97,7 +97,8 @@ fn tau_spec(taus: &Bound<'_, PyAny>) -> PyResult<TauSpec> {
         ))
     };
     if let Ok(s) = taus.cast::<PyString>() {
-        return TauSpec::parse(s.to_str()?).map_err(|e| PyValueError::new_err(format!("`taus` {e}")));
+        return TauSpec::parse(s.to_str()?)
+            .map_err(|e| PyValueError::new_err(format!("`taus` {e}")));
     }
     let seconds: Vec<f64> = taus.extract().map_err(|_| bad(taus.to_string()))?;
     if seconds.is_empty() || seconds.iter().any(|v| !(v.is_finite() && *v > 0.0)) {
