@@ -18,7 +18,7 @@ phase lag, where a Butterworth low-pass trades lag for noise. It reproduces the 
 filters and characterizes real logs (PSD, Allan deviation, IEEE-952 terms), measures delays, and writes \
 reports.\n\nStart with `gyroaid reproduce`. Units: files and flags use degrees (deg/s) and the units named \
 in CSV headers (`gyro_x[deg/s]`); everything inside is SI.",
-    after_help = "Exit codes: 0 success, 1 internal failure, 2 bad usage or bad input, 3 an output could not be written.\nDocumentation: docs/cli.md"
+    after_help = "Exit codes: 0 success, 1 internal failure, 2 bad usage or bad input, 3 an output could not be written, 4 some logs of a multi-log run failed (the summary names them).\nDocumentation: docs/cli.md"
 )]
 pub struct Cli {
     /// Print results as JSON on standard output (keys carry their units).

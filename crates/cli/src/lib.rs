@@ -13,6 +13,7 @@
 pub mod cli;
 pub mod commands;
 pub mod export;
+pub mod fleet;
 pub mod io;
 pub mod report;
 
@@ -29,19 +30,26 @@ pub fn run(cli: Cli, command_line: Vec<String>) -> anyhow::Result<()> {
         json: cli.json,
         quiet: cli.quiet,
         command_line,
+        fleet: None,
     };
+    run_in(&cli, &ctx)
+}
+
+/// Runs one parsed command line in `ctx` (the one log of a run over several, for
+/// [`fleet::summarize`]).
+pub fn run_in(cli: &Cli, ctx: &Context) -> anyhow::Result<()> {
     match &cli.command {
-        Command::Reproduce(args) => commands::reproduce::run(args, &ctx),
-        Command::Calibrate(args) => commands::calibrate::run(args, &ctx),
-        Command::ArrayEval(args) => commands::array_eval::run(args, &ctx),
-        Command::Platform(args) => commands::platform::run(args, &ctx),
-        Command::Stabilize(args) => commands::stabilize::run(args, &ctx),
-        Command::Simulate(args) => commands::simulate::run(args, &ctx),
-        Command::Filter(args) => commands::filter::run(args, &ctx),
-        Command::Tune(args) => commands::tune::run(args, &ctx),
-        Command::Noise(args) => commands::noise::run(args, &ctx),
-        Command::Response(args) => commands::response::run(args, &ctx),
-        Command::Delay(args) => commands::delay::run(args, &ctx),
+        Command::Reproduce(args) => commands::reproduce::run(args, ctx),
+        Command::Calibrate(args) => commands::calibrate::run(args, ctx),
+        Command::ArrayEval(args) => commands::array_eval::run(args, ctx),
+        Command::Platform(args) => commands::platform::run(args, ctx),
+        Command::Stabilize(args) => commands::stabilize::run(args, ctx),
+        Command::Simulate(args) => commands::simulate::run(args, ctx),
+        Command::Filter(args) => commands::filter::run(args, ctx),
+        Command::Tune(args) => commands::tune::run(args, ctx),
+        Command::Noise(args) => commands::noise::run(args, ctx),
+        Command::Response(args) => commands::response::run(args, ctx),
+        Command::Delay(args) => commands::delay::run(args, ctx),
     }
 }
 

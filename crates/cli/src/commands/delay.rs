@@ -16,16 +16,21 @@ use gyroaid_analysis::delay::{self, Frequencies, MeasureError, NamedSignal};
 use super::Context;
 use crate::export::results::DelayResult;
 use crate::export::{csv, text};
+use crate::fleet::{self, FleetArgs, Kind};
 use crate::io::exit::UsageError;
 use crate::io::log::ColumnLogArgs;
 use crate::io::output::Outputs;
 use crate::io::{Column, Table, TimeAxis};
 
 /// Flags of `gyroaid delay`.
-#[derive(Debug, clap::Args)]
+#[derive(Debug, Clone, clap::Args)]
 pub struct Args {
-    /// The log (CSV, `.gz`, or `-` for standard input).
+    /// The log (CSV, `.gz`, ULog, blackbox, or `-` for standard input), or a folder or glob
+    /// of logs.
     pub log: String,
+    /// Several logs at once.
+    #[command(flatten)]
+    pub fleet: FleetArgs,
     /// The reference column (the input of the system measured, e.g. the true rate or the raw
     /// gyro); an angular rate, deg/s when the header names no unit.
     #[arg(long, value_name = "COLUMN")]
@@ -63,6 +68,18 @@ pub struct Args {
 
 /// Runs `gyroaid delay`: validate → read → measure ([`delay::measure`]) → export.
 pub fn run(args: &Args, ctx: &Context) -> anyhow::Result<()> {
+    if let Some(plan) = fleet::plan(&args.log, &args.fleet, ctx)? {
+        let out = fleet::required("--out", args.out.as_deref())?;
+        return plan.run(ctx, Kind::Delay, out, |log, dir, ctx| {
+            let one = Args {
+                log: log.into(),
+                fleet: FleetArgs::default(),
+                out: Some(dir.into()),
+                ..args.clone()
+            };
+            run(&one, ctx)
+        });
+    }
     if args.segments < 2 {
         return Err(UsageError(format!(
             "--segments must be at least 2, got {}",

@@ -41,6 +41,7 @@ use gyroaid_core::units::RAD_PER_DEG;
 use super::Context;
 use crate::export::results::FilterResult;
 use crate::export::{csv, html, text};
+use crate::fleet::{self, FleetArgs, Kind};
 use crate::io::exit::UsageError;
 use crate::io::log::{
     PlatformLogArgs, accel_requests, gyro_requests, read_platform_log, read_static_log,
@@ -71,12 +72,16 @@ impl From<ObjectiveArg> for Objective {
 }
 
 /// Flags of `gyroaid filter`.
-#[derive(Debug, clap::Args)]
+#[derive(Debug, Clone, clap::Args)]
 #[command(group(clap::ArgGroup::new("noise").args(["r_deg2_s2", "paper_literal", "tune_from"])))]
 pub struct Args {
-    /// The log (CSV as in docs/cli.md; `-` for standard input, `.gz` decompressed).
+    /// The log (CSV as in docs/cli.md; `-` for standard input, `.gz` decompressed; ULog,
+    /// blackbox), or a folder or glob of logs (then `--out` names a folder).
     #[arg(value_name = "LOG")]
     pub log: String,
+    /// Several logs at once: each log's CSV is `<out>/<stem>/filtered.csv`.
+    #[command(flatten)]
+    pub fleet: FleetArgs,
     /// The platform file naming the columns and giving the filter settings; default: the
     /// built-in platform of docs/design.md §2.
     #[arg(long, value_name = "FILE")]
@@ -141,6 +146,19 @@ pub struct Args {
 
 /// Runs `filter`: validate → read → filter ([`log_filter::filter_log`]) → export.
 pub fn run(args: &Args, ctx: &Context) -> anyhow::Result<()> {
+    if let Some(plan) = fleet::plan(&args.log, &args.fleet, ctx)? {
+        let out = fleet::folder_flag("--out", &args.out, "filtered.csv")?;
+        return plan.run(ctx, Kind::Filter, out, |log, dir, ctx| {
+            let one = Args {
+                log: log.into(),
+                fleet: FleetArgs::default(),
+                out: dir.join("filtered.csv"),
+                report: fleet::in_folder(dir, args.report.as_deref()),
+                ..args.clone()
+            };
+            run(&one, ctx)
+        });
+    }
     let to_stdout = is_stdout(&args.out);
     if to_stdout && ctx.json {
         return Err(UsageError(

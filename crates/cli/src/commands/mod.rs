@@ -26,6 +26,7 @@ use std::path::PathBuf;
 use gyroaid_analysis::progress::{NoProgress, Progress};
 use serde::Serialize;
 
+use crate::fleet::slot::LogSlot;
 use crate::io::OutputError;
 use crate::io::output::Outputs;
 use crate::io::progress::TerminalProgress;
@@ -40,6 +41,10 @@ pub struct Context {
     pub quiet: bool,
     /// The command line, for reports.
     pub command_line: Vec<String>,
+    /// Set when this run is one log of a run over several ([`crate::fleet`]): its files and
+    /// result go to the runner instead of being committed and printed, and its notes become
+    /// the log's.
+    pub fleet: Option<LogSlot>,
 }
 
 impl Context {
@@ -54,7 +59,9 @@ impl Context {
 
     /// Writes a human summary line to standard error unless quiet.
     pub fn say(&self, text: &str) {
-        if !self.quiet {
+        if let Some(slot) = &self.fleet {
+            slot.note(text);
+        } else if !self.quiet {
             let _ = writeln!(std::io::stderr(), "{text}");
         }
     }
@@ -84,6 +91,9 @@ impl Context {
         result: &T,
         text: impl FnOnce() -> String,
     ) -> Result<Vec<PathBuf>, OutputError> {
+        if let Some(slot) = &self.fleet {
+            return slot.capture(files, result);
+        }
         files.commit_then(|_| self.print_result(result, text))
     }
 }

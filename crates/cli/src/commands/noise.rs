@@ -18,6 +18,7 @@ use gyroaid_analysis::psd::{Average, Detrend, Scaling, WelchConfig, Window};
 use super::Context;
 use crate::export::results::NoiseResult;
 use crate::export::{csv, html, text};
+use crate::fleet::{self, FleetArgs, Kind};
 use crate::io::Table;
 use crate::io::exit::UsageError;
 use crate::io::log::ColumnLogArgs;
@@ -141,10 +142,14 @@ pub enum AverageArg {
 }
 
 /// Flags of `gyroaid noise`.
-#[derive(Debug, clap::Args)]
+#[derive(Debug, Clone, clap::Args)]
 pub struct Args {
-    /// The log (CSV, `.gz`, or `-` for standard input).
+    /// The log (CSV, `.gz`, ULog, blackbox, or `-` for standard input), or a folder or glob
+    /// of logs.
     pub log: String,
+    /// Several logs at once.
+    #[command(flatten)]
+    pub fleet: FleetArgs,
     /// Columns to analyse, comma-separated (`gyro_x,gyro_y` or `gyro_x[rad/s]`; rate data is
     /// deg/s when the header names no unit; `1` for the first column of a file without header).
     #[arg(long, required = true, value_delimiter = ',', value_name = "COLUMNS")]
@@ -195,6 +200,18 @@ pub struct Args {
 /// Runs `gyroaid noise`: read → check the settings against the record → analyse
 /// ([`column_noise::analyse`]) → export.
 pub fn run(args: &Args, ctx: &Context) -> anyhow::Result<()> {
+    if let Some(plan) = fleet::plan(&args.log, &args.fleet, ctx)? {
+        return plan.run(ctx, Kind::Noise, &args.out, |log, dir, ctx| {
+            let one = Args {
+                log: log.into(),
+                fleet: FleetArgs::default(),
+                out: dir.into(),
+                report: fleet::in_folder(dir, args.report.as_deref()),
+                ..args.clone()
+            };
+            run(&one, ctx)
+        });
+    }
     let band = args.band.as_deref().map(parse_band).transpose()?;
     let taus = parse_taus(&args.taus)?;
     let progress = ctx.progress();

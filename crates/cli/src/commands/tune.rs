@@ -15,6 +15,7 @@ use gyroaid_analysis::tune;
 use super::Context;
 use crate::export::results::TuneResult;
 use crate::export::text;
+use crate::fleet::{self, FleetArgs, Kind};
 use crate::io::Input;
 use crate::io::exit::UsageError;
 use crate::io::log::{PlatformLogArgs, read_static_log};
@@ -22,11 +23,15 @@ use crate::io::output::Outputs;
 use crate::io::platform::load_platform;
 
 /// Flags of `gyroaid tune`.
-#[derive(Debug, clap::Args)]
+#[derive(Debug, Clone, clap::Args)]
 pub struct Args {
-    /// A static log (CSV as in docs/cli.md; `-` for standard input).
+    /// A static log (CSV as in docs/cli.md, ULog, blackbox; `-` for standard input), or a
+    /// folder or glob of them.
     #[arg(value_name = "STATIC_LOG")]
     pub log: String,
+    /// Several logs at once.
+    #[command(flatten)]
+    pub fleet: FleetArgs,
     /// The platform file naming the log's columns and giving the specs compared with; default:
     /// the built-in platform.
     #[arg(long, value_name = "FILE")]
@@ -41,6 +46,19 @@ pub struct Args {
 
 /// Runs `tune`: read the static log → measure ([`tune::tune`]) → export.
 pub fn run(args: &Args, ctx: &Context) -> anyhow::Result<()> {
+    if let Some(plan) = fleet::plan(&args.log, &args.fleet, ctx)? {
+        let out = fleet::required("--out", args.out.as_deref())?;
+        let out = fleet::folder_flag("--out", out, "filter.toml")?;
+        return plan.run(ctx, Kind::Tune, out, |log, dir, ctx| {
+            let one = Args {
+                log: log.into(),
+                fleet: FleetArgs::default(),
+                out: Some(dir.join("filter.toml")),
+                ..args.clone()
+            };
+            run(&one, ctx)
+        });
+    }
     let platform = load_platform(args.platform.as_deref())?.platform;
     let input = Input::from_arg(&args.log);
     let progress = ctx.progress();

@@ -447,6 +447,11 @@ impl OutputDir {
         });
     }
 
+    /// Where the staged files will be once committed.
+    pub(crate) fn staged_paths(&self) -> Vec<PathBuf> {
+        self.staged.iter().map(|s| s.target.clone()).collect()
+    }
+
     /// The paths placed so far.
     pub(crate) fn placed_paths(&self) -> Vec<PathBuf> {
         self.placed.iter().map(|p| p.target.clone()).collect()

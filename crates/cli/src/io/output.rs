@@ -83,6 +83,16 @@ pub struct Outputs {
     dirs: Vec<OutputDir>,
 }
 
+impl Drop for Outputs {
+    /// Folders are dropped last-begun first: a folder begun inside another (a multi-log run's
+    /// `<out>/<stem>/` after `<out>`) is removed before its parent, which can then go too.
+    fn drop(&mut self) {
+        while let Some(dir) = self.dirs.pop() {
+            drop(dir);
+        }
+    }
+}
+
 impl Outputs {
     /// Nothing staged yet.
     pub fn new() -> Self {
@@ -157,6 +167,17 @@ impl Outputs {
             self.write(path, |w| write_maybe_gzip(w, gzip, write))
                 .map(|_| ())
         }
+    }
+
+    /// Takes over the staged files of `other` (one log of a multi-log run, [`crate::fleet`]):
+    /// they are committed, or removed, with this transaction's.
+    pub fn absorb(&mut self, mut other: Outputs) {
+        self.dirs.append(&mut other.dirs);
+    }
+
+    /// Where the staged files will be once committed.
+    pub fn staged_paths(&self) -> Vec<PathBuf> {
+        self.dirs.iter().flat_map(|d| d.staged_paths()).collect()
     }
 
     /// Renames every staged file into place; returns their paths.
