@@ -11,7 +11,7 @@ filters are the C library's `_f32` filters, bit for bit (each input rounded to f
 """
 
 import os
-from typing import Literal, Optional, Sequence, TypedDict, Union
+from typing import Dict, List, Literal, Optional, Sequence, TypedDict, Union
 
 import numpy as np
 import numpy.typing as npt
@@ -450,6 +450,20 @@ def read_log(
     time from `time` (a column, with its unit: "timestamp[us]") or a `t`/`time` column, gaps
     kept, irregular steps accepted, exactly repeated rows dropped (counted under "damage");
     a bad cell raises ValueError naming the file, line and column."""
+
+def summarize(
+    path: Union[str, "os.PathLike[str]"],
+    kind: Literal["noise", "filter", "delay", "tune"] = "noise",
+    **settings: Union[str, int, float, bool, Sequence[Union[str, int, float]], None],
+) -> List[Dict[str, Union[str, int, float, bool, None]]]:
+    """One log's rows of the summary table that `gyroaid KIND logs/ --out DIR` writes to
+    DIR/summary.csv, computed by the same Rust code, writing no file: the function a
+    distributed engine maps over a bucket of logs (docs/fleet.md). One dict per column (axis,
+    or signal and frequency), keyed by the summary's header cells with their units
+    ("arw_n_fit[deg/sqrt(h)]"), in the CSV's column order. settings are the command's flags:
+    columns=["gyro_x", "gyro_y"] is `--columns gyro_x,gyro_y`, paper_literal=True is
+    `--paper-literal`; no `out`. A log that cannot be analysed is one row with status "failed"
+    and its error, as in the summary; bad settings raise ValueError."""
 
 class Platform:
     """A validated platform: its gyros and accelerometers, their noise and geometry, the sample

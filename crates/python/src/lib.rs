@@ -13,12 +13,14 @@
 //! | [`optimal`] | the optimal filter and smoother designed for a platform (`optimal`, `Optimal`, `smoother`, `Smoother`) |
 //! | [`logs`] | `read_log`: PX4 ULog and blackbox logs as numpy columns with units |
 //! | [`sim`] | `Platform` (the platform file) and `simulate` |
+//! | [`fleet`] | `summarize`: one log's rows of the command line's multi-log `summary.csv`, for Dask or Spark |
 //! | [`args`] | the shared argument handling: arrays in and out, names of kinds and windows |
 
 use pyo3::prelude::*;
 
 pub mod args;
 pub mod filters;
+pub mod fleet;
 pub mod logs;
 pub mod noise;
 pub mod optimal;
@@ -33,5 +35,6 @@ fn gyroaid(m: &Bound<'_, PyModule>) -> PyResult<()> {
     logs::register(m)?;
     sim::register(m)?;
     optimal::register(m)?;
+    fleet::register(m)?;
     Ok(())
 }

@@ -421,6 +421,9 @@ impl Summary {
     pub fn text(&self) -> String {
         let mut heads: Vec<&str> = vec!["log", "status"];
         heads.extend(self.kind.key_columns());
+        if self.failed() > 0 {
+            heads.push("error");
+        }
         let mut buffer = ryu::Buffer::new();
         let cells: Vec<Vec<String>> = self
             .rows
@@ -435,10 +438,6 @@ impl Summary {
                             }
                             _ => n.to_string(),
                         },
-                        (&"status", Some(Value::String(s))) if s == "failed" => format!(
-                            "failed: {}",
-                            r.get("error").and_then(Value::as_str).unwrap_or("")
-                        ),
                         (_, Some(v)) => cell_text(&mut buffer, v),
                         (_, None) => String::new(),
                     })

@@ -8,6 +8,7 @@ mod array; // `calibrate`, `array-eval` and the example platform files on real a
 mod bad_input; // the bad-input corpus and usage errors through the binary
 mod commands; // `simulate` → `filter` → `tune` → `reproduce` on the default platform
 mod docs; // the docs: every module named, nothing outside the repository, examples valid and run
+mod fleet; // issue 18 item 4: several logs, folders and globs; the summary against the single runs
 mod flight_logs; // issue 15: ULog and blackbox logs through the commands, against their CSV exports
 mod hostile; // issue 17: outputs that destroy nothing, no panics, bounded messages
 mod io_corpus; // the reader on the bad- and good-input corpus
