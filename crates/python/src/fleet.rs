@@ -21,7 +21,10 @@ fn flag(name: &str, value: &Bound<'_, PyAny>, out: &mut Vec<String>) -> PyResult
         return Ok(());
     }
     let text = |v: &Bound<'_, PyAny>| -> PyResult<String> {
-        if v.is_instance_of::<PyString>() || v.is_instance_of::<PyInt>() || v.is_instance_of::<PyFloat>() {
+        if v.is_instance_of::<PyString>()
+            || v.is_instance_of::<PyInt>()
+            || v.is_instance_of::<PyFloat>()
+        {
             Ok(v.str()?.to_string())
         } else {
             Err(value_error(format!(
