@@ -17,6 +17,7 @@
 //!   top of
 //! - [`atomic`]: atomic file writes and output-folder staging;
 //! - [`csv_out`]: CSV with unit headers, fast float formatting;
+//! - [`sink`]: tables written in row blocks ([`sink::TableSink`]);
 //! - [`json`]: JSON results with units in their keys;
 //! - [`target`]: what an output path is (file, folder, device, link, one of the inputs) and
 //!   how it may be written;
@@ -38,6 +39,7 @@ pub mod log;
 pub mod output;
 pub mod platform;
 pub mod progress;
+pub mod sink;
 pub mod target;
 
 pub use args::ReadArgs;
