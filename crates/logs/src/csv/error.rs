@@ -240,6 +240,17 @@ pub enum InputError {
         /// This line's field count.
         found: usize,
     },
+    /// A line longer than the reader's limit ([`crate::csv::MAX_LINE_BYTES`]).
+    #[error(
+        "{at}: the line is longer than {} MiB, the longest the reader accepts (is this a CSV? a file of one endless line, or binary data?)",
+        limit_bytes >> 20
+    )]
+    LineTooLong {
+        /// The line.
+        at: Location,
+        /// The limit, bytes.
+        limit_bytes: usize,
+    },
     /// No time column and no sample rate.
     #[error(
         "{at}: no time column (looked for {looked_for}) and no sample rate given; name the time column or give the rate (--time COLUMN or --rate HZ)"
@@ -354,6 +365,7 @@ impl InputError {
             | InputError::NonFinite { at, .. }
             | InputError::FieldCount { at, .. }
             | InputError::TruncatedLastLine { at, .. }
+            | InputError::LineTooLong { at, .. }
             | InputError::NoTime { at, .. }
             | InputError::DecreasingTime { at, .. }
             | InputError::DuplicateTime { at, .. }

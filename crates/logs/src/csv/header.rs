@@ -4,7 +4,8 @@
 use std::io::Read;
 
 use super::options::{
-    BLOCK_BYTES, ColumnRequest, KNOWN_UNITS, ReadOptions, TIME_COLUMN_NAMES, TimeSource,
+    BLOCK_BYTES, ColumnRequest, KNOWN_UNITS, MAX_LINE_BYTES, ReadOptions, TIME_COLUMN_NAMES,
+    TimeSource,
 };
 use super::scan::{
     Blocks, bytecount, count_fields, echo_text, escape_bytes, first_content_line, trim_cr,
@@ -64,9 +65,15 @@ pub(super) fn read_header<R: Read>(
                 };
                 break fields;
             }
-            Some(_) => {
-                // A line longer than the buffer: read more.
-                let want = source.buf.len() * 2;
+            Some((skipped, ..)) => {
+                // A line longer than the buffer: read more, up to the limit.
+                if source.buf.len() > MAX_LINE_BYTES {
+                    return Err(InputError::LineTooLong {
+                        at: Location::line(name, consumed_lines + skipped + 1),
+                        limit_bytes: MAX_LINE_BYTES,
+                    });
+                }
+                let want = (source.buf.len() * 2).min(MAX_LINE_BYTES + 1);
                 source.fill(want)?;
             }
             None if source.eof => {

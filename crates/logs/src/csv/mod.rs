@@ -39,6 +39,7 @@ mod options;
 mod parse;
 mod scan;
 mod stamps;
+pub mod stream;
 pub mod time;
 pub mod units;
 
@@ -48,14 +49,15 @@ use std::io::{BufRead, BufReader, Read};
 use gyroaid_analysis::progress::{NoProgress, Progress};
 
 pub use options::{
-    BLOCK_BYTES, Column, ColumnRequest, Input, ReadOptions, TIME_COLUMN_NAMES, Table, TimeAxis,
-    TimeSource,
+    BLOCK_BYTES, Column, ColumnRequest, Input, MAX_BLOCK_LINES, MAX_LINE_BYTES, ReadOptions,
+    STREAM_LOOKAHEAD_ROWS, TIME_COLUMN_NAMES, Table, TimeAxis, TimeSource,
 };
 
 pub use error::{InputError, Location, num};
 use header::HeaderField;
 use scan::Blocks;
 pub use stamps::time_defect_error;
+pub use stream::{TableBlock, TableBlocks};
 pub use time::{DuplicatePolicy, GapPolicy, IrregularPolicy, TimePolicy, TimeReport};
 pub use units::{Quantity, Unit};
 
@@ -99,7 +101,7 @@ pub struct OpenTable<'p> {
     progress: Option<&'p dyn Progress>,
 }
 
-impl OpenTable<'_> {
+impl<'p> OpenTable<'p> {
     /// Whether the header has a column this request names (see [`CsvReader::has_column`]).
     pub fn has_column(&self, request: &ColumnRequest) -> bool {
         self.reader.as_ref().is_some_and(|r| r.has_column(request))
@@ -119,6 +121,23 @@ impl OpenTable<'_> {
     pub fn read(mut self, columns: &[ColumnRequest]) -> Result<Table, InputError> {
         let reader = self.reader.take().expect("an open table is read once");
         reader.read(columns)
+    }
+
+    /// The requested columns in blocks (see [`CsvReader::blocks`]); the progress bar ends
+    /// with the last block.
+    pub fn blocks(
+        mut self,
+        columns: &[ColumnRequest],
+    ) -> Result<TableBlocks<'p, Box<dyn Read + Send + 'p>>, InputError> {
+        let reader = self.reader.take().expect("an open table is read once");
+        let progress = self.progress.take();
+        let blocks = reader.blocks_with(columns, false);
+        if blocks.is_err()
+            && let Some(p) = progress
+        {
+            p.finish();
+        }
+        Ok(blocks?.with_progress(progress))
     }
 }
 
@@ -262,69 +281,77 @@ impl<R: Read + Send> CsvReader<R> {
         !header::matching_fields(&self.fields, request).is_empty()
     }
 
-    /// Reads the requested columns in SI units, in request order, and checks the time base.
-    pub fn read(mut self, columns: &[ColumnRequest]) -> Result<Table, InputError> {
-        let name = self.name.as_str();
-        let header_line = self.consumed_lines.max(1);
-        let time_request = header::time_request(name, header_line, &self.fields, &self.options)?;
-        let layout = header::layout(
-            name,
-            header_line,
-            &self.fields,
-            columns.iter().chain(time_request.iter()).cloned(),
-            &self.options,
-        )?;
-        let mut rows = parse::read_rows(
-            name,
-            &mut self.source,
+    /// Reads the requested columns in SI units, in request order, and checks the time base:
+    /// the blocks of [`CsvReader::blocks`], all held back until the end.
+    pub fn read(self, columns: &[ColumnRequest]) -> Result<Table, InputError> {
+        collect(self.blocks_with(columns, true)?)
+    }
+
+    /// The requested columns in blocks of rows (see [`stream`]): memory bounded by a block,
+    /// whatever the length of the log.
+    pub fn blocks(self, columns: &[ColumnRequest]) -> Result<TableBlocks<'static, R>, InputError> {
+        self.blocks_with(columns, false)
+    }
+
+    fn blocks_with<'p>(
+        self,
+        columns: &[ColumnRequest],
+        keep_all: bool,
+    ) -> Result<TableBlocks<'p, R>, InputError> {
+        TableBlocks::new(
+            self.name,
+            self.source,
             self.consumed_lines,
             self.size_hint,
-            &self.fields,
-            &layout,
-        )?;
-        if rows.rows == 0 {
-            return Err(InputError::HeaderOnly {
-                at: Location::line(name, header_line),
-            });
-        }
-        let (time, report) = stamps::time_base(
-            name,
-            &self.options,
-            &self.fields,
-            &layout,
-            &mut rows,
-            columns.len(),
-            time_request.as_ref(),
-        )?;
-        let data = &mut rows.data;
-        let mut used = vec![false; data.len()];
-        let mut out_columns = Vec::with_capacity(columns.len());
-        for (i, r) in layout.resolved.iter().take(columns.len()).enumerate() {
-            let slot = layout.slot_of_request[i];
-            let values =
-                if used[slot] || layout.slot_of_request[i + 1..columns.len()].contains(&slot) {
-                    data[slot].clone()
-                } else {
-                    std::mem::take(&mut data[slot])
-                };
-            used[slot] = true;
-            let field = &self.fields[r.field];
-            out_columns.push(Column {
-                name: field.name.clone(),
-                header: field.header.clone(),
-                unit: r.unit,
-                quantity: r.quantity,
-                values,
-            });
-        }
-        Ok(Table {
-            source: self.name,
-            columns: out_columns,
-            time,
-            sample_rate_hz: report.sample_rate_hz,
-            time_report: report,
-        })
+            self.options,
+            self.fields,
+            columns,
+            keep_all,
+        )
     }
+}
+
+/// The whole table from blocks held back until the end (one block).
+fn collect<R: Read + Send>(mut blocks: TableBlocks<'_, R>) -> Result<Table, InputError> {
+    let mut block = blocks.next_block()?.expect("a read of no rows is an error");
+    while let Some(more) = blocks.next_block()? {
+        // Not reached: the whole-table read holds every row back until the end.
+        block
+            .columns
+            .iter_mut()
+            .zip(more.columns)
+            .for_each(|(c, m)| c.extend(m));
+        if let (TimeAxis::Stamps(t), TimeAxis::Stamps(m)) = (&mut block.time, more.time) {
+            t.extend(m);
+        }
+    }
+    let report = blocks
+        .time_report()
+        .cloned()
+        .expect("complete after the last block");
+    let columns = blocks
+        .columns()
+        .iter()
+        .zip(block.columns)
+        .map(|(c, values)| Column {
+            values,
+            ..c.clone()
+        })
+        .collect();
+    let time = match block.time {
+        TimeAxis::Uniform { rate_hz, .. } => TimeAxis::Uniform {
+            rate_hz,
+            samples: report.rows_out,
+        },
+        stamps => stamps,
+    };
+    Ok(Table {
+        source: blocks.source().to_string(),
+        columns,
+        time,
+        sample_rate_hz: report.sample_rate_hz,
+        time_report: report,
+    })
 }
 
 fn validate_options(name: &str, options: &ReadOptions) -> Result<(), InputError> {

@@ -12,6 +12,21 @@ use crate::csv::units::{Quantity, Unit, UnitSuffix, split_name_unit};
 /// Bytes read and parsed per step.
 pub const BLOCK_BYTES: usize = 16 << 20;
 
+/// The longest line the reader accepts, bytes (64 MiB: a header of a million columns fits).
+/// A longer line is an error naming it; so a gzip stream of endless bytes without a line end
+/// (10 GB of zeros in 10 MB) stops after this much, instead of filling the memory.
+pub const MAX_LINE_BYTES: usize = 64 << 20;
+
+/// The most lines (blank and comment lines included) parsed in one block: the block's row
+/// windows are sized by its line ends, so this bounds their memory (8 MiB per column) even
+/// for a run of billions of blank lines.
+pub const MAX_BLOCK_LINES: usize = 1 << 20;
+
+/// Rows a streamed read ([`crate::csv::CsvReader::blocks`]) holds back at its start, when no
+/// rate is given, to learn the nominal time step from their median step (the whole-table read
+/// learns it from the whole log; the two agree for logs of up to this many rows).
+pub const STREAM_LOOKAHEAD_ROWS: usize = 1 << 20;
+
 /// Names recognized as the time column when none is named (compared without case, after the
 /// unit is split off: `t[s]`, `Time (s)`, `time[ms]`).
 pub const TIME_COLUMN_NAMES: &[&str] = &["t", "time"];

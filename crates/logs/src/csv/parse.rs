@@ -7,71 +7,122 @@ use std::io::Read;
 use rayon::prelude::*;
 
 use super::header::{HeaderField, Layout, NO_SLOT, Plan, delimiter_name};
-use super::options::BLOCK_BYTES;
+use super::options::{BLOCK_BYTES, MAX_BLOCK_LINES, MAX_LINE_BYTES};
 use super::scan::{
     Blocks, LineMap, bytecount, count_fields, echo_text, escape_bytes, fill_into, is_blank,
     skip_spaces, split_at_newlines, trim_cr,
 };
 use crate::csv::error::{InputError, Location};
 
-/// The rows of a CSV, parsed into one SI column per slot of the layout.
-pub(super) struct Rows {
-    /// One column per slot, SI units.
-    pub(super) data: Vec<Vec<f64>>,
-    /// Data rows read.
+/// Rows of one block of the input, appended to the caller's slot columns.
+pub(super) struct BlockRows {
+    /// Data rows in the block.
     pub(super) rows: usize,
-    /// The file line of every row.
+    /// The file line of every row of the block (row 0 is the block's first).
     pub(super) lines: LineMap,
 }
 
-/// Reads every data row after the header (`consumed_lines` lines) into the layout's slots and
-/// converts them to SI units. `size_hint` (bytes of the whole input) sizes the columns once.
-pub(super) fn read_rows<R: Read + Send>(
+/// Where the rows after the header stand: lines consumed, the partial line carried over.
+pub(super) struct RowCursor {
+    /// Lines consumed, the header's included.
+    lines: u64,
+    /// The bytes read while the last block was parsed (they follow the source's buffer).
+    next: Vec<u8>,
+    reserved: bool,
+    done: bool,
+    /// Bytes and lines of a block (the constants; small in tests of block boundaries).
+    pub(super) block_bytes: usize,
+    pub(super) block_lines: usize,
+}
+
+impl RowCursor {
+    /// Rows start after `consumed_lines` lines (the header's).
+    pub(super) fn new(consumed_lines: u64) -> Self {
+        RowCursor {
+            lines: consumed_lines,
+            next: Vec::new(),
+            reserved: false,
+            done: false,
+            block_bytes: BLOCK_BYTES,
+            block_lines: MAX_BLOCK_LINES,
+        }
+    }
+}
+
+/// Reads the next block of data rows (at most [`BLOCK_BYTES`] and [`MAX_BLOCK_LINES`] lines,
+/// cut at a line end) into the layout's slots, appending to `data` and converting the new
+/// rows to SI units; `None` at the end of the input. `size_hint` (bytes of the whole input)
+/// reserves the columns once when `reserve` (a read that keeps every row).
+#[allow(clippy::too_many_arguments)]
+pub(super) fn next_rows<R: Read + Send>(
     name: &str,
     source: &mut Blocks<R>,
-    consumed_lines: u64,
+    cursor: &mut RowCursor,
     size_hint: Option<u64>,
+    reserve: bool,
     header_fields: &[HeaderField],
     layout: &Layout,
-) -> Result<Rows, InputError> {
+    data: &mut [Vec<f64>],
+) -> Result<Option<BlockRows>, InputError> {
     let plan = &layout.plan;
-    let mut data: Vec<Vec<f64>> = vec![Vec::new(); layout.slot_fields.len()];
-    let mut lines = LineMap {
-        base: consumed_lines,
-        skips: Vec::new(),
-    };
-    let mut rows = 0usize;
-    let mut data_lines = 0u64;
-    let mut reserved = false;
-    let mut next: Vec<u8> = Vec::new();
+    let rows_before = data.first().map_or(0, Vec::len);
     loop {
-        source.fill(BLOCK_BYTES)?;
-        if source.buf.is_empty() {
-            break;
+        if cursor.done {
+            return Ok(None);
         }
-        let end = if source.eof {
-            source.buf.len()
-        } else {
-            match memchr::memrchr(b'\n', &source.buf) {
-                Some(i) => i + 1,
-                None => {
-                    let want = source.buf.len() * 2;
-                    source.fill(want)?;
-                    continue;
-                }
+        source.fill(cursor.block_bytes)?;
+        if source.buf.is_empty() {
+            cursor.done = true;
+            return Ok(None);
+        }
+        let mut end = match memchr::memrchr(b'\n', &source.buf) {
+            Some(i) => i + 1,
+            None if source.buf.len() > MAX_LINE_BYTES => {
+                return Err(InputError::LineTooLong {
+                    at: Location::line(name, cursor.lines + 1),
+                    limit_bytes: MAX_LINE_BYTES,
+                });
+            }
+            None if source.eof => source.buf.len(),
+            None => {
+                // A line longer than the buffer: read more, up to the limit.
+                let want = (source.buf.len() * 2).min(MAX_LINE_BYTES + 1);
+                source.fill(want)?;
+                continue;
             }
         };
-        let at_eof = source.eof;
-        // The partial last line starts the next buffer, which is read while this block is
-        // parsed (with 2 cores, reading from the page cache or gunzip overlaps the parsing).
-        next.clear();
-        next.extend_from_slice(&source.buf[end..]);
+        if source.eof {
+            // The last line, unterminated, ends the input and this block.
+            if source.buf.len() - end > MAX_LINE_BYTES {
+                let line = cursor.lines + bytecount(&source.buf[..end], b'\n') + 1;
+                return Err(InputError::LineTooLong {
+                    at: Location::line(name, line),
+                    limit_bytes: MAX_LINE_BYTES,
+                });
+            }
+            end = source.buf.len();
+        }
+        // Blank lines cost no row, but the chunk parser sizes its windows by line ends:
+        // bounding the lines of a block bounds that memory whatever the blank runs.
+        let block_lines = cursor.block_lines;
+        if end > block_lines && bytecount(&source.buf[..end], b'\n') > block_lines as u64 {
+            end = memchr::memchr_iter(b'\n', &source.buf[..end])
+                .nth(block_lines - 1)
+                .expect("counted")
+                + 1;
+        }
+        let input_done = source.eof;
+        let at_eof = input_done && end == source.buf.len();
+        // The rest starts the next buffer, which is read while this block is parsed (with
+        // 2 cores, reading from the page cache or gunzip overlaps the parsing).
+        cursor.next.clear();
+        cursor.next.extend_from_slice(&source.buf[end..]);
         let Blocks {
             reader, buf, eof, ..
         } = source;
         let block = &buf[..end];
-        if !reserved {
-            reserved = true;
+        if reserve && !cursor.reserved {
+            cursor.reserved = true;
             if let Some(size) = size_hint {
                 let rows_here = bytecount(block, b'\n').max(1) as f64;
                 let estimate = (size as f64 / block.len() as f64 * rows_here * 1.01) as usize;
@@ -80,51 +131,52 @@ pub(super) fn read_rows<R: Read + Send>(
                 }
             }
         }
+        let block_bytes = cursor.block_bytes;
+        let next = &mut cursor.next;
         let (parsed, filled) = rayon::join(
-            || parse_block(plan, block, &mut data, rows, at_eof),
+            || parse_block(plan, block, data, rows_before, at_eof),
             || {
-                if at_eof {
+                if input_done {
                     Ok(true)
                 } else {
-                    fill_into(reader, &mut next, BLOCK_BYTES, name)
+                    fill_into(reader, next, block_bytes, name)
                 }
             },
         );
-        match parsed {
-            Ok(out) => {
-                for (row, skipped) in out.skips {
-                    lines
-                        .skips
-                        .push((rows + row, data_lines - rows as u64 + skipped));
-                }
-                rows += out.rows;
-                data_lines += out.lines;
-            }
+        let lines_before = cursor.lines;
+        let out = match parsed {
+            Ok(out) => out,
             Err(err) => {
-                let line = lines.base + data_lines + err.line + 1;
+                let line = lines_before + err.line + 1;
                 return Err(chunk_error(name, line, header_fields, plan, err.kind));
             }
-        }
+        };
         *eof = filled?;
-        std::mem::swap(buf, &mut next);
-        if at_eof {
-            break;
-        }
-    }
+        std::mem::swap(buf, &mut cursor.next);
+        cursor.lines += out.lines;
+        cursor.done = at_eof;
 
-    for (slot, &field) in layout.slot_fields.iter().enumerate() {
-        let r = layout
-            .resolved
-            .iter()
-            .find(|r| r.field == field)
-            .expect("slot from a request");
-        let factor = r.unit.to_si_factor();
-        if factor != 1.0 {
-            data[slot].par_iter_mut().for_each(|v| *v *= factor);
+        for (slot, &field) in layout.slot_fields.iter().enumerate() {
+            let r = layout
+                .resolved
+                .iter()
+                .find(|r| r.field == field)
+                .expect("slot from a request");
+            let factor = r.unit.to_si_factor();
+            if factor != 1.0 {
+                data[slot][rows_before..]
+                    .par_iter_mut()
+                    .for_each(|v| *v *= factor);
+            }
         }
+        return Ok(Some(BlockRows {
+            rows: out.rows,
+            lines: LineMap {
+                base: lines_before,
+                skips: out.skips,
+            },
+        }));
     }
-
-    Ok(Rows { data, rows, lines })
 }
 
 struct ChunkOut {

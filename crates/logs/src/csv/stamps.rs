@@ -1,106 +1,156 @@
-//! The time base of a table: stamps checked and repaired, or a stated rate; time defects
-//! turned into messages naming the line.
+//! The time base of a table: stamps checked and repaired block by block; time defects turned
+//! into messages naming the line.
 
 use super::header::{HeaderField, Layout};
-use super::options::{ColumnRequest, ReadOptions, TimeAxis};
-use super::parse::Rows;
+use super::options::{ColumnRequest, ReadOptions};
 use super::scan::LineMap;
 use super::units::UnitSuffix;
 use crate::csv::error::{InputError, Location};
-use crate::csv::time::{TimeDefect, TimeReport, regularize};
+use crate::csv::time::{Refused, TimeCheck, TimeDefect, TimeReport};
 
-/// The time base of the rows: the time column checked and repaired by
-/// [`regularize`] (the data columns, the first `n_columns` requests, take part in the
-/// repair), or uniform samples at the given rate.
-pub(super) fn time_base(
-    name: &str,
-    options: &ReadOptions,
-    header_fields: &[HeaderField],
-    layout: &Layout,
-    rows: &mut Rows,
-    n_columns: usize,
-    time_request: Option<&ColumnRequest>,
-) -> Result<(TimeAxis, TimeReport), InputError> {
-    let Rows { data, rows, lines } = rows;
-    let rows = *rows;
-    let line_of_row = |row: usize| lines.line_of_row(row);
-    if let Some(time_request) = time_request {
-        let time_slot = *layout
+/// The time column of a read, checked and repaired buffer by buffer ([`TimeCheck`]): the
+/// data columns (the first `n_columns` requests) take part in the repair and in the duplicate
+/// test.
+pub(super) struct TimeColumn {
+    slot: usize,
+    field: usize,
+    header: String,
+    /// Whether the time slot is also a data column's (then it is copied, not taken).
+    shared: bool,
+    /// The data columns' slots, each once.
+    others: Vec<usize>,
+    check: TimeCheck,
+    tolerance_percent: f64,
+    /// A unitless time column is checked for a ms/us clock on the first buffer.
+    unit_unchecked: bool,
+    /// Rows of the current buffer that passed [`TimeCheck::check_rows`].
+    checked: usize,
+}
+
+impl TimeColumn {
+    pub(super) fn new(
+        options: &ReadOptions,
+        header_fields: &[HeaderField],
+        layout: &Layout,
+        n_columns: usize,
+        time_request: &ColumnRequest,
+    ) -> Self {
+        let slot = *layout
             .slot_of_request
             .last()
             .expect("time request resolved");
         let r = layout.resolved.last().expect("time request resolved");
-        let time_header = header_fields[r.field].header.clone();
-        let times = if layout.slot_of_request[..n_columns].contains(&time_slot) {
-            data[time_slot].clone()
-        } else {
-            std::mem::take(&mut data[time_slot])
-        };
-        // Only the data columns take part in the repair (and in the duplicate test).
-        let mut others: Vec<Vec<f64>> = Vec::new();
-        let mut slots_in_order = Vec::new();
-        for &slot in &layout.slot_of_request[..n_columns] {
-            if !slots_in_order.contains(&slot) {
-                slots_in_order.push(slot);
-                others.push(std::mem::take(&mut data[slot]));
+        let mut others = Vec::new();
+        for &s in &layout.slot_of_request[..n_columns] {
+            if !others.contains(&s) {
+                others.push(s);
             }
         }
-        if time_request.unit.is_none() && header_fields[r.field].unit == UnitSuffix::None {
-            check_unitless_time(name, r.field, &time_header, &times)?;
+        TimeColumn {
+            slot,
+            field: r.field,
+            header: header_fields[r.field].header.clone(),
+            shared: others.contains(&slot),
+            others,
+            check: TimeCheck::new(options.rate_hz, &options.time_policy),
+            tolerance_percent: 100.0 * options.time_policy.rate_tolerance,
+            unit_unchecked: time_request.unit.is_none()
+                && header_fields[r.field].unit == UnitSuffix::None,
+            checked: 0,
         }
-        let result = regularize(
-            times,
-            &mut others,
-            options.rate_hz,
-            &options.time_policy,
-            &line_of_row,
-        );
-        let (times, mut report) = result.map_err(|defect| {
-            let tolerance_percent = 100.0 * options.time_policy.rate_tolerance;
-            time_error(
-                name,
-                lines,
-                r.field,
-                &time_header,
-                tolerance_percent,
-                defect,
-            )
-        })?;
-        for (slot, values) in slots_in_order.into_iter().zip(others) {
-            data[slot] = values;
-        }
-        report.source = time_header;
-        Ok((TimeAxis::Stamps(times), report))
-    } else {
-        let rate_hz = options.rate_hz.expect("checked above");
-        let report = TimeReport {
-            source: "rate".to_string(),
-            sample_rate_hz: rate_hz,
-            nominal_dt_s: 1.0 / rate_hz,
-            rows_read: rows,
-            rows_out: rows,
-            ..TimeReport::default()
+    }
+
+    /// Checks and repairs the rows buffered in `data` (slot columns; `lines` places them in
+    /// the file) and returns their stamps, the data slots repaired in place; `None` when the
+    /// nominal step needs more rows first (they stay in `data`). `eof`: no rows follow.
+    pub(super) fn step(
+        &mut self,
+        name: &str,
+        data: &mut [Vec<f64>],
+        lines: &LineMap,
+        eof: bool,
+    ) -> Result<Option<Vec<f64>>, InputError> {
+        let mut times = if self.shared {
+            data[self.slot].clone()
+        } else {
+            std::mem::take(&mut data[self.slot])
         };
-        Ok((
-            TimeAxis::Uniform {
-                rate_hz,
-                samples: rows,
-            },
-            report,
-        ))
+        let mut others: Vec<Vec<f64>> = self
+            .others
+            .iter()
+            .map(|&s| std::mem::take(&mut data[s]))
+            .collect();
+        if std::mem::take(&mut self.unit_unchecked) {
+            check_unitless_time(name, self.field, &self.header, &times)?;
+        }
+        let start = self.check.report().rows_read;
+        let line = |row: usize| lines.line_of_row(row - start);
+        let checked = self.check.check_rows(&times, &others, self.checked, &line);
+        checked.map_err(|r| self.error(name, r))?;
+        self.checked = times.len();
+        let mut ready = true;
+        if !self.check.has_nominal() {
+            if self.check.positive_steps() == 0 && !eof {
+                ready = false;
+            } else {
+                let fixed = self.check.fix_nominal(&times);
+                fixed.map_err(|r| self.error(name, r))?;
+            }
+        }
+        if ready {
+            self.check.repair(&mut times, &mut others, &line);
+            self.checked = 0;
+        } else if !self.shared {
+            data[self.slot] = std::mem::take(&mut times);
+        }
+        for (&s, values) in self.others.iter().zip(others) {
+            data[s] = values;
+        }
+        Ok(ready.then_some(times))
+    }
+
+    /// The sample rate so far (see [`TimeCheck::sample_rate_hz`]).
+    pub(super) fn sample_rate_hz(&self) -> Option<f64> {
+        self.check.sample_rate_hz()
+    }
+
+    /// Whether the log will be refused whatever follows (see [`TimeCheck::will_refuse`]).
+    pub(super) fn will_refuse(&self) -> bool {
+        self.check.will_refuse()
+    }
+
+    /// The report of the whole log, or the defect the policy refuses.
+    pub(super) fn finish(self, name: &str) -> Result<TimeReport, InputError> {
+        let (tolerance_percent, field, header) =
+            (self.tolerance_percent, self.field, self.header.clone());
+        let mut report = self
+            .check
+            .finish()
+            .map_err(|r| time_error(name, r, field, &header, tolerance_percent))?;
+        report.source = header;
+        Ok(report)
+    }
+
+    fn error(&self, name: &str, refused: Refused) -> InputError {
+        time_error(
+            name,
+            refused,
+            self.field,
+            &self.header,
+            self.tolerance_percent,
+        )
     }
 }
 
 fn time_error(
     name: &str,
-    lines: &LineMap,
+    refused: Refused,
     field: usize,
     header: &str,
     tolerance_percent: f64,
-    defect: TimeDefect,
 ) -> InputError {
-    let at = |row: usize| Location::cell(name, lines.line_of_row(row), field + 1, header);
-    time_defect_error(name, &at, tolerance_percent, defect)
+    let at = |_row: usize| Location::cell(name, refused.line, field + 1, header);
+    time_defect_error(name, &at, tolerance_percent, refused.defect)
 }
 
 /// The error for a time defect that the policy refuses; `at` places a row (0-based, as read)

@@ -242,7 +242,341 @@ pub enum TimeDefect {
     TooShort,
 }
 
-/// Checks and repairs time stamps and the columns read with them, per the module docs.
+/// A defect the policy refuses, with the 1-based line (or sample number) of its row, taken
+/// when the row was seen (a streamed read no longer has the row when it reports the defect).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Refused {
+    /// The defect.
+    pub defect: TimeDefect,
+    /// `line_of_row` of its row (0 for [`TimeDefect::TooShort`]).
+    pub line: u64,
+}
+
+/// The checks and repairs of the module docs, run over the rows in buffers, one after the
+/// other, so that a log need not be in memory to be checked: [`TimeCheck::check_rows`] (pass
+/// 1: finite, non-decreasing, duplicates), [`TimeCheck::fix_nominal`] once (the nominal step:
+/// the median of the first buffer's steps when no rate is given), [`TimeCheck::repair`] per
+/// buffer (pass 2: gaps and irregular steps counted; pass 3: duplicates dropped, gaps
+/// filled), [`TimeCheck::finish`] at the end (the refusals, which wait for the end so that
+/// their counts cover the whole log). [`regularize`] is the whole log as one buffer.
+///
+/// Every step sees the last row of the previous buffer, so a duplicate, a gap or an irregular
+/// step across a buffer boundary is found as inside one.
+#[derive(Clone, Debug)]
+pub struct TimeCheck {
+    rate_hz: Option<f64>,
+    policy: TimePolicy,
+    report: TimeReport,
+    /// The stamp and values of the last row of the previous buffer.
+    last: Option<(f64, Vec<f64>)>,
+    nominal_dt_s: Option<f64>,
+    positive_steps: usize,
+    regular_sum_s: f64,
+    regular_count: usize,
+    first_gap: Option<Refused>,
+    first_irregular: Option<Refused>,
+}
+
+impl TimeCheck {
+    /// A check against `rate_hz` (the nominal step `1/rate`) or, without it, the median step.
+    pub fn new(rate_hz: Option<f64>, policy: &TimePolicy) -> Self {
+        TimeCheck {
+            rate_hz,
+            policy: *policy,
+            report: TimeReport::default(),
+            last: None,
+            nominal_dt_s: rate_hz.map(|r| 1.0 / r),
+            positive_steps: 0,
+            regular_sum_s: 0.0,
+            regular_count: 0,
+            first_gap: None,
+            first_irregular: None,
+        }
+    }
+
+    /// Rows of all earlier buffers (the index of this buffer's first row in the log).
+    fn rows_before(&self) -> usize {
+        self.report.rows_read
+    }
+
+    /// Pass 1 over rows `from..` of a buffer: finite, non-decreasing stamps; repeated
+    /// stamps are duplicated rows (dropped by [`TimeCheck::repair`]) or errors. `columns`
+    /// are the other columns read, same length as `times_s`; `line_of_row` takes a row
+    /// index of the log. Rows before `from` must have been checked by an earlier call on the
+    /// same buffer.
+    pub fn check_rows(
+        &mut self,
+        times_s: &[f64],
+        columns: &[Vec<f64>],
+        from: usize,
+        line_of_row: &dyn Fn(usize) -> u64,
+    ) -> Result<(), Refused> {
+        let base = self.rows_before();
+        let refuse = |defect: TimeDefect, i: usize| Refused {
+            defect,
+            line: line_of_row(base + i),
+        };
+        for i in from..times_s.len() {
+            let t = times_s[i];
+            if !t.is_finite() {
+                return Err(refuse(TimeDefect::NonFinite { row: base + i }, i));
+            }
+            let previous_s = if i > 0 {
+                times_s[i - 1]
+            } else if let Some((t, _)) = &self.last {
+                *t
+            } else {
+                continue;
+            };
+            if t < previous_s {
+                let defect = TimeDefect::Decreasing {
+                    row: base + i,
+                    previous_s,
+                    time_s: t,
+                };
+                return Err(refuse(defect, i));
+            }
+            if t == previous_s {
+                let same =
+                    |now: f64, before: f64| now.to_bits() == before.to_bits() || now == before;
+                let same_values = if i > 0 {
+                    columns.iter().all(|c| same(c[i], c[i - 1]))
+                } else {
+                    let before = &self.last.as_ref().expect("a previous row").1;
+                    columns.iter().zip(before).all(|(c, &b)| same(c[0], b))
+                };
+                if !same_values || self.policy.duplicates == DuplicatePolicy::Refuse {
+                    let defect = TimeDefect::DuplicateStamp {
+                        row: base + i,
+                        time_s: t,
+                        same_values,
+                    };
+                    return Err(refuse(defect, i));
+                }
+                self.report.duplicates += 1;
+                if self.report.first_duplicate_line.is_none() {
+                    self.report.first_duplicate_line = Some(line_of_row(base + i));
+                }
+            } else {
+                self.positive_steps += 1;
+            }
+        }
+        Ok(())
+    }
+
+    /// Whether the nominal step is known (given, or fixed by [`TimeCheck::fix_nominal`]).
+    pub fn has_nominal(&self) -> bool {
+        self.nominal_dt_s.is_some()
+    }
+
+    /// Positive steps seen by [`TimeCheck::check_rows`] so far.
+    pub fn positive_steps(&self) -> usize {
+        self.positive_steps
+    }
+
+    /// Fixes the nominal step, when no rate was given, as the median of (at most 100 000
+    /// evenly spread) positive steps of this first buffer, checked by
+    /// [`TimeCheck::check_rows`]; [`TimeDefect::TooShort`] when it has none.
+    pub fn fix_nominal(&mut self, times_s: &[f64]) -> Result<(), Refused> {
+        if self.nominal_dt_s.is_some() {
+            return Ok(());
+        }
+        let steps = || (1..times_s.len()).filter(|&i| times_s[i] > times_s[i - 1]);
+        let positive = steps().count();
+        if positive == 0 {
+            return Err(Refused {
+                defect: TimeDefect::TooShort,
+                line: 0,
+            });
+        }
+        let stride = positive.div_ceil(MEDIAN_SAMPLE);
+        let mut sample: Vec<f64> = steps()
+            .step_by(stride)
+            .map(|i| times_s[i] - times_s[i - 1])
+            .collect();
+        let mid = sample.len() / 2;
+        let (_, median, _) = sample.select_nth_unstable_by(mid, f64::total_cmp);
+        self.nominal_dt_s = Some(*median);
+        Ok(())
+    }
+
+    /// The sample rate so far: the given rate, or 1/mean of the regular steps repaired so
+    /// far (after [`TimeCheck::finish`], of the whole log).
+    pub fn sample_rate_hz(&self) -> Option<f64> {
+        let nominal = self.nominal_dt_s?;
+        Some(match self.rate_hz {
+            Some(rate) => rate,
+            None if self.regular_count > 0 => self.regular_count as f64 / self.regular_sum_s,
+            None => 1.0 / nominal,
+        })
+    }
+
+    /// The report so far.
+    pub fn report(&self) -> &TimeReport {
+        &self.report
+    }
+
+    /// Passes 2 and 3 over a buffer checked by [`TimeCheck::check_rows`], after
+    /// [`TimeCheck::fix_nominal`]: counts gaps and irregular steps (a refused one is kept for
+    /// [`TimeCheck::finish`]), drops duplicated rows and fills gaps in `times_s` and `columns`.
+    pub fn repair(
+        &mut self,
+        times_s: &mut Vec<f64>,
+        columns: &mut [Vec<f64>],
+        line_of_row: &dyn Fn(usize) -> u64,
+    ) {
+        let nominal_dt_s = self.nominal_dt_s.expect("the nominal step is fixed first");
+        self.report.nominal_dt_s = nominal_dt_s;
+        let n = times_s.len();
+        let base = self.rows_before();
+        let last_s = self.last.as_ref().map(|(t, _)| *t);
+        let previous =
+            |times_s: &[f64], i: usize| if i > 0 { Some(times_s[i - 1]) } else { last_s };
+        let missing_of = |ratio: f64| ((ratio.round() as u64).max(2)) - 1;
+        let mut dropped = false;
+        let mut filled = false;
+        for i in 0..n {
+            let Some(previous_s) = previous(times_s, i) else {
+                continue;
+            };
+            let dt_s = times_s[i] - previous_s;
+            if dt_s == 0.0 {
+                dropped = true;
+                continue;
+            }
+            let ratio = dt_s / nominal_dt_s;
+            self.report.max_dt_s = self.report.max_dt_s.max(dt_s);
+            if ratio > GAP_THRESHOLD {
+                let missing = missing_of(ratio);
+                self.report.gaps += 1;
+                self.report.missing_samples += missing;
+                filled = true;
+                if self.report.first_gaps.len() < REPORT_EXAMPLES {
+                    self.report.first_gaps.push(GapInfo {
+                        line: line_of_row(base + i),
+                        previous_s,
+                        dt_s,
+                        missing,
+                    });
+                }
+                if self.first_gap.is_none() {
+                    self.first_gap = Some(Refused {
+                        defect: TimeDefect::Gap {
+                            row: base + i,
+                            previous_s,
+                            dt_s,
+                            nominal_dt_s,
+                            missing,
+                            count: 0,
+                        },
+                        line: line_of_row(base + i),
+                    });
+                }
+                continue;
+            }
+            let deviation = (ratio - 1.0).abs();
+            self.report.max_step_deviation = self.report.max_step_deviation.max(deviation);
+            if deviation > self.policy.rate_tolerance {
+                self.report.irregular_steps += 1;
+                if self.first_irregular.is_none() {
+                    self.report.first_irregular_line = Some(line_of_row(base + i));
+                    self.first_irregular = Some(Refused {
+                        defect: TimeDefect::Irregular {
+                            row: base + i,
+                            dt_s,
+                            nominal_dt_s,
+                            count: 0,
+                        },
+                        line: line_of_row(base + i),
+                    });
+                }
+            } else {
+                self.regular_sum_s += dt_s;
+                self.regular_count += 1;
+            }
+        }
+        if let Some(&t) = times_s.last() {
+            self.last = Some((t, columns.iter().map(|c| c[n - 1]).collect()));
+        }
+        self.report.rows_read += n;
+
+        // Pass 3: rebuild only when something changes.
+        let fill = filled && self.policy.gaps == GapPolicy::Fill;
+        if dropped || fill {
+            let mut new_times = Vec::with_capacity(n);
+            let mut new_columns: Vec<Vec<f64>> =
+                columns.iter().map(|_| Vec::with_capacity(n)).collect();
+            for i in 0..n {
+                if let Some(previous_s) = previous(times_s, i) {
+                    let dt_s = times_s[i] - previous_s;
+                    if dt_s == 0.0 {
+                        continue;
+                    }
+                    let ratio = dt_s / nominal_dt_s;
+                    if fill && ratio > GAP_THRESHOLD {
+                        let missing = missing_of(ratio);
+                        let step_s = dt_s / (missing + 1) as f64;
+                        for k in 1..=missing {
+                            new_times.push(previous_s + step_s * k as f64);
+                            for c in new_columns.iter_mut() {
+                                c.push(f64::NAN);
+                            }
+                        }
+                        self.report.filled_samples += missing;
+                    }
+                }
+                new_times.push(times_s[i]);
+                for (new, old) in new_columns.iter_mut().zip(columns.iter()) {
+                    new.push(old[i]);
+                }
+            }
+            *times_s = new_times;
+            for (old, new) in columns.iter_mut().zip(new_columns) {
+                *old = new;
+            }
+        }
+        self.report.rows_out += times_s.len();
+    }
+
+    /// Ends the check: the final report (the sample rate of the whole log), or the defect
+    /// the policy refuses (a gap before an irregular step; their counts cover the log).
+    pub fn finish(mut self) -> Result<TimeReport, Refused> {
+        if self.positive_steps == 0 {
+            return Err(Refused {
+                defect: TimeDefect::TooShort,
+                line: 0,
+            });
+        }
+        self.report.sample_rate_hz = self.sample_rate_hz().expect("the nominal step is fixed");
+        if self.policy.gaps == GapPolicy::Refuse
+            && let Some(mut refused) = self.first_gap.take()
+        {
+            if let TimeDefect::Gap { count, .. } = &mut refused.defect {
+                *count = self.report.gaps;
+            }
+            return Err(refused);
+        }
+        if self.policy.irregular == IrregularPolicy::Refuse
+            && let Some(mut refused) = self.first_irregular.take()
+        {
+            if let TimeDefect::Irregular { count, .. } = &mut refused.defect {
+                *count = self.report.irregular_steps;
+            }
+            return Err(refused);
+        }
+        Ok(self.report)
+    }
+
+    /// Whether [`TimeCheck::finish`] will refuse the log whatever the rows still to come (a
+    /// refused gap or irregular step was seen): a streamed read stops handing rows out.
+    pub fn will_refuse(&self) -> bool {
+        (self.policy.gaps == GapPolicy::Refuse && self.first_gap.is_some())
+            || (self.policy.irregular == IrregularPolicy::Refuse && self.first_irregular.is_some())
+    }
+}
+
+/// Checks and repairs time stamps and the columns read with them, per the module docs: the
+/// whole log as one buffer of a [`TimeCheck`].
 ///
 /// `times_s` are the stamps in seconds; `columns` the other columns read (same length), whose
 /// rows are dropped or filled together with the stamps. `line_of_row` maps a row index to its
@@ -254,173 +588,14 @@ pub fn regularize(
     policy: &TimePolicy,
     line_of_row: &dyn Fn(usize) -> u64,
 ) -> Result<(Vec<f64>, TimeReport), TimeDefect> {
-    let n = times_s.len();
-    let mut report = TimeReport {
-        rows_read: n,
-        ..TimeReport::default()
-    };
-
-    // Pass 1: finite, non-decreasing, duplicates.
-    let mut duplicate = Vec::new(); // row indices, ascending
-    for i in 0..n {
-        let t = times_s[i];
-        if !t.is_finite() {
-            return Err(TimeDefect::NonFinite { row: i });
-        }
-        if i == 0 {
-            continue;
-        }
-        let previous_s = times_s[i - 1];
-        if t < previous_s {
-            return Err(TimeDefect::Decreasing {
-                row: i,
-                previous_s,
-                time_s: t,
-            });
-        }
-        if t == previous_s {
-            let same_values = columns
-                .iter()
-                .all(|c| c[i].to_bits() == c[i - 1].to_bits() || c[i] == c[i - 1]);
-            if !same_values || policy.duplicates == DuplicatePolicy::Refuse {
-                return Err(TimeDefect::DuplicateStamp {
-                    row: i,
-                    time_s: t,
-                    same_values,
-                });
-            }
-            duplicate.push(i);
-        }
-    }
-    report.duplicates = duplicate.len();
-    report.first_duplicate_line = duplicate.first().map(|&row| line_of_row(row));
-
-    // Steps between kept rows (duplicates have step 0 and are skipped).
-    let steps = || (1..n).filter(|&i| times_s[i] > times_s[i - 1]);
-    let positive = steps().count();
-    if positive == 0 {
-        return Err(TimeDefect::TooShort);
-    }
-
-    // Nominal step.
-    let nominal_dt_s = match rate_hz {
-        Some(rate) => 1.0 / rate,
-        None => {
-            let stride = positive.div_ceil(MEDIAN_SAMPLE);
-            let mut sample: Vec<f64> = steps()
-                .step_by(stride)
-                .map(|i| times_s[i] - times_s[i - 1])
-                .collect();
-            let mid = sample.len() / 2;
-            let (_, median, _) = sample.select_nth_unstable_by(mid, f64::total_cmp);
-            *median
-        }
-    };
-    report.nominal_dt_s = nominal_dt_s;
-
-    // Pass 2: classify the steps.
-    let mut first_gap: Option<(usize, f64, f64, u64)> = None;
-    let mut first_irregular: Option<(usize, f64)> = None;
-    let (mut regular_sum_s, mut regular_count) = (0.0, 0usize);
-    for i in steps() {
-        let dt_s = times_s[i] - times_s[i - 1];
-        let ratio = dt_s / nominal_dt_s;
-        report.max_dt_s = report.max_dt_s.max(dt_s);
-        if ratio > GAP_THRESHOLD {
-            let missing = ((ratio.round() as u64).max(2)) - 1;
-            report.gaps += 1;
-            report.missing_samples += missing;
-            if report.first_gaps.len() < REPORT_EXAMPLES {
-                report.first_gaps.push(GapInfo {
-                    line: line_of_row(i),
-                    previous_s: times_s[i - 1],
-                    dt_s,
-                    missing,
-                });
-            }
-            first_gap.get_or_insert((i, times_s[i - 1], dt_s, missing));
-            continue;
-        }
-        let deviation = (ratio - 1.0).abs();
-        report.max_step_deviation = report.max_step_deviation.max(deviation);
-        if deviation > policy.rate_tolerance {
-            report.irregular_steps += 1;
-            first_irregular.get_or_insert((i, dt_s));
-        } else {
-            regular_sum_s += dt_s;
-            regular_count += 1;
-        }
-    }
-    report.first_irregular_line = first_irregular.map(|(row, _)| line_of_row(row));
-    report.sample_rate_hz = match rate_hz {
-        Some(rate) => rate,
-        None if regular_count > 0 => regular_count as f64 / regular_sum_s,
-        None => 1.0 / nominal_dt_s,
-    };
-
-    if let (GapPolicy::Refuse, Some((row, previous_s, dt_s, missing))) = (policy.gaps, first_gap) {
-        return Err(TimeDefect::Gap {
-            row,
-            previous_s,
-            dt_s,
-            nominal_dt_s,
-            missing,
-            count: report.gaps,
-        });
-    }
-    if let (IrregularPolicy::Refuse, Some((row, dt_s))) = (policy.irregular, first_irregular) {
-        return Err(TimeDefect::Irregular {
-            row,
-            dt_s,
-            nominal_dt_s,
-            count: report.irregular_steps,
-        });
-    }
-
-    // Pass 3: rebuild only when something changes.
-    let fill = policy.gaps == GapPolicy::Fill && report.gaps > 0;
-    if !duplicate.is_empty() || fill {
-        let out_len = n - duplicate.len()
-            + if fill {
-                report.missing_samples as usize
-            } else {
-                0
-            };
-        let mut new_times = Vec::with_capacity(out_len);
-        let mut new_columns: Vec<Vec<f64>> = columns
-            .iter()
-            .map(|_| Vec::with_capacity(out_len))
-            .collect();
-        for i in 0..n {
-            if i > 0 && times_s[i] == times_s[i - 1] {
-                continue;
-            }
-            if fill && i > 0 {
-                let dt_s = times_s[i] - times_s[i - 1];
-                let ratio = dt_s / nominal_dt_s;
-                if ratio > GAP_THRESHOLD {
-                    let missing = ((ratio.round() as u64).max(2)) - 1;
-                    let step_s = dt_s / (missing + 1) as f64;
-                    for k in 1..=missing {
-                        new_times.push(times_s[i - 1] + step_s * k as f64);
-                        for c in new_columns.iter_mut() {
-                            c.push(f64::NAN);
-                        }
-                    }
-                    report.filled_samples += missing;
-                }
-            }
-            new_times.push(times_s[i]);
-            for (new, old) in new_columns.iter_mut().zip(columns.iter()) {
-                new.push(old[i]);
-            }
-        }
-        times_s = new_times;
-        for (old, new) in columns.iter_mut().zip(new_columns) {
-            *old = new;
-        }
-    }
-    report.rows_out = times_s.len();
+    let mut check = TimeCheck::new(rate_hz, policy);
+    let defect = |r: Refused| r.defect;
+    check
+        .check_rows(&times_s, columns, 0, line_of_row)
+        .map_err(defect)?;
+    check.fix_nominal(&times_s).map_err(defect)?;
+    check.repair(&mut times_s, columns, line_of_row);
+    let report = check.finish().map_err(defect)?;
     Ok((times_s, report))
 }
 
