@@ -722,3 +722,91 @@ fn a_zero_rate_tolerance_shows_the_steps_apart_and_huge_numbers_stay_short() {
     let err = noise_err(tmp.path(), "t.csv", &["--rate-tolerance", "1e300"]);
     assert!(err.contains("found 1e300") && err.len() < 300, "{err}");
 }
+
+/// Writes `parts` gzip-compressed (fastest level) to `path`; returns the compressed size.
+fn write_gzip(path: &Path, parts: &[&[u8]]) -> u64 {
+    use std::io::Write;
+    let file = fs::File::create(path).unwrap();
+    let mut z = flate2::write::GzEncoder::new(file, flate2::Compression::fast());
+    for part in parts {
+        z.write_all(part).unwrap();
+    }
+    z.finish().unwrap();
+    fs::metadata(path).unwrap().len()
+}
+
+/// A line longer than the reader's limit (64 MiB) is an error naming the file, the line and
+/// the limit, at the real limit: a plain file with one endless last line, and gzip bombs of
+/// NUL bytes (a few hundred KB that expand to 256 MiB without a line end, as 10 GB of zeros
+/// in 10 MB would), as header and after a row; the reader stops at the limit (exit 2, nothing
+/// written) instead of reading the stream into memory.
+#[test]
+fn a_line_longer_than_the_limit_is_an_error_naming_it() {
+    let tmp = tempfile::tempdir().unwrap();
+    let head = b"t[s],gyro_x[deg/s]\n0,1\n0.01,2\n".as_slice();
+    let limit = gyroaid_logs::csv::MAX_LINE_BYTES;
+    assert_eq!(limit, 64 << 20, "the limit docs/reliability.md states");
+    let endless = vec![b'1'; limit + 10];
+    let mut plain = head.to_vec();
+    plain.extend_from_slice(&endless);
+    fs::write(tmp.path().join("long.csv"), &plain).unwrap();
+    drop(plain);
+    let zeros = vec![0u8; 256 << 20];
+    let bomb = write_gzip(&tmp.path().join("bomb.csv.gz"), &[&zeros]);
+    let late = write_gzip(&tmp.path().join("late.csv.gz"), &[head, &zeros]);
+    assert!(bomb < 2 << 20 && late < 2 << 20, "{bomb} {late} bytes");
+    for (file, line) in [("long.csv", 4), ("bomb.csv.gz", 1), ("late.csv.gz", 4)] {
+        let o = run_in(
+            tmp.path(),
+            &["noise", file, "--columns", "gyro_x", "--out", "n"],
+        );
+        assert_refused(
+            &o,
+            &format!(
+                "{file}:{line}: the line is longer than 64 MiB, the longest the reader accepts"
+            ),
+        );
+        assert!(!tmp.path().join("n").exists(), "{file}");
+    }
+}
+
+/// A run of blank lines costs no memory: 64 Mi blank lines (gzipped, 64 KB) in the middle of
+/// a 1 s log read under a 300 MB address-space limit (`ulimit -v`; the reader of b962387 sized
+/// the rows of a block by its line ends, 16 Mi blank lines × 8 B × 10 columns, and aborted),
+/// giving the output of the same log without them.
+#[test]
+fn blank_line_runs_cost_no_memory() {
+    let tmp = with_log();
+    let log = fs::read(tmp.path().join("s.csv")).unwrap();
+    let split = log
+        .iter()
+        .enumerate()
+        .filter(|(_, b)| **b == b'\n')
+        .nth(400)
+        .unwrap()
+        .0
+        + 1;
+    let blank = vec![b'\n'; 64 << 20];
+    write_gzip(
+        &tmp.path().join("b.csv.gz"),
+        &[&log[..split], &blank, b"# a comment\n", &log[split..]],
+    );
+    drop(blank);
+    let o = run_in(tmp.path(), &["-q", "filter", "s.csv", "--out", "plain.csv"]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let o = Command::new("sh")
+        .current_dir(tmp.path())
+        .env("MALLOC_ARENA_MAX", "2")
+        .args([
+            "-c",
+            "ulimit -v 300000 && exec \"$0\" -q filter b.csv.gz --out blank.csv",
+            env!("CARGO_BIN_EXE_gyroaid"),
+        ])
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    assert!(
+        fs::read(tmp.path().join("plain.csv")).unwrap()
+            == fs::read(tmp.path().join("blank.csv")).unwrap()
+    );
+}

@@ -30,6 +30,8 @@ pub(super) struct RowCursor {
     next: Vec<u8>,
     reserved: bool,
     done: bool,
+    /// Line ends in the source's buffer, when counted.
+    buf_newlines: Option<u64>,
     /// Bytes and lines of a block (the constants; small in tests of block boundaries).
     pub(super) block_bytes: usize,
     pub(super) block_lines: usize,
@@ -43,6 +45,7 @@ impl RowCursor {
             next: Vec::new(),
             reserved: false,
             done: false,
+            buf_newlines: None,
             block_bytes: BLOCK_BYTES,
             block_lines: MAX_BLOCK_LINES,
         }
@@ -70,7 +73,10 @@ pub(super) fn next_rows<R: Read + Send>(
         if cursor.done {
             return Ok(None);
         }
-        source.fill(cursor.block_bytes)?;
+        if source.buf.len() < cursor.block_bytes && !source.eof {
+            source.fill(cursor.block_bytes)?;
+            cursor.buf_newlines = None;
+        }
         if source.buf.is_empty() {
             cursor.done = true;
             return Ok(None);
@@ -88,6 +94,7 @@ pub(super) fn next_rows<R: Read + Send>(
                 // A line longer than the buffer: read more, up to the limit.
                 let want = (source.buf.len() * 2).min(MAX_LINE_BYTES + 1);
                 source.fill(want)?;
+                cursor.buf_newlines = None;
                 continue;
             }
         };
@@ -102,15 +109,11 @@ pub(super) fn next_rows<R: Read + Send>(
             }
             end = source.buf.len();
         }
-        // Blank lines cost no row, but the chunk parser sizes its windows by line ends:
-        // bounding the lines of a block bounds that memory whatever the blank runs.
-        let block_lines = cursor.block_lines;
-        if end > block_lines && bytecount(&source.buf[..end], b'\n') > block_lines as u64 {
-            end = memchr::memchr_iter(b'\n', &source.buf[..end])
-                .nth(block_lines - 1)
-                .expect("counted")
-                + 1;
-        }
+        // The line ends of a buffer were counted while the previous block was parsed.
+        let newlines = match cursor.buf_newlines.take() {
+            Some(n) => n,
+            None => bytecount(&source.buf[..end], b'\n'),
+        };
         let input_done = source.eof;
         let at_eof = input_done && end == source.buf.len();
         // The rest starts the next buffer, which is read while this block is parsed (with
@@ -131,16 +134,23 @@ pub(super) fn next_rows<R: Read + Send>(
                 }
             }
         }
-        let block_bytes = cursor.block_bytes;
+        let (block_bytes, block_lines) = (cursor.block_bytes, cursor.block_lines);
         let next = &mut cursor.next;
         let (parsed, filled) = rayon::join(
-            || parse_block(plan, block, data, rows_before, at_eof),
             || {
-                if input_done {
-                    Ok(true)
-                } else {
-                    fill_into(reader, next, block_bytes, name)
-                }
+                parse_in_pieces(
+                    plan,
+                    block,
+                    newlines,
+                    block_lines,
+                    data,
+                    rows_before,
+                    at_eof,
+                )
+            },
+            || {
+                let eof = input_done || fill_into(reader, next, block_bytes, name)?;
+                Ok::<_, InputError>((eof, bytecount(next, b'\n')))
             },
         );
         let lines_before = cursor.lines;
@@ -151,7 +161,9 @@ pub(super) fn next_rows<R: Read + Send>(
                 return Err(chunk_error(name, line, header_fields, plan, err.kind));
             }
         };
-        *eof = filled?;
+        let (ended, newlines) = filled?;
+        *eof = ended;
+        cursor.buf_newlines = Some(newlines);
         std::mem::swap(buf, &mut cursor.next);
         cursor.lines += out.lines;
         cursor.done = at_eof;
@@ -177,6 +189,75 @@ pub(super) fn next_rows<R: Read + Send>(
             },
         }));
     }
+}
+
+/// [`parse_block`] on pieces of at most `max_lines` lines of a block that has `newlines` line
+/// ends: blank lines cost no row, but a piece's row windows are sized by its line ends, so
+/// this bounds their memory whatever the runs of blank lines.
+fn parse_in_pieces(
+    plan: &Plan,
+    block: &[u8],
+    newlines: u64,
+    max_lines: usize,
+    data: &mut [Vec<f64>],
+    rows_before: usize,
+    at_eof: bool,
+) -> Result<ChunkOut, ChunkErr> {
+    if newlines <= max_lines as u64 {
+        return parse_block(plan, block, data, rows_before, at_eof);
+    }
+    let mut out = ChunkOut {
+        rows: 0,
+        lines: 0,
+        skips: Vec::new(),
+    };
+    let mut rest = block;
+    while !rest.is_empty() {
+        let (piece, tail) = rest.split_at(after_nth_line_end(rest, max_lines));
+        rest = tail;
+        let piece_out = parse_block(
+            plan,
+            piece,
+            data,
+            rows_before + out.rows,
+            at_eof && rest.is_empty(),
+        )
+        .map_err(|mut err| {
+            err.line += out.lines;
+            err
+        })?;
+        // Lines before the piece beyond one per row, blank lines that ended the last piece
+        // included.
+        let extra = out.lines - out.rows as u64;
+        if out.skips.last().map_or(0, |&(_, e)| e) != extra {
+            out.skips.push((out.rows, extra));
+        }
+        out.skips.extend(
+            piece_out
+                .skips
+                .iter()
+                .map(|&(row, s)| (out.rows + row, extra + s)),
+        );
+        out.rows += piece_out.rows;
+        out.lines += piece_out.lines;
+    }
+    Ok(out)
+}
+
+/// The index after the `n`-th line end of `block`, or its length when it has fewer.
+fn after_nth_line_end(block: &[u8], n: usize) -> usize {
+    let mut seen = 0;
+    for (k, piece) in block.chunks(1 << 16).enumerate() {
+        let here = bytecount(piece, b'\n') as usize;
+        if seen + here >= n {
+            let i = memchr::memchr_iter(b'\n', piece)
+                .nth(n - seen - 1)
+                .expect("counted");
+            return (k << 16) + i + 1;
+        }
+        seen += here;
+    }
+    block.len()
 }
 
 struct ChunkOut {
