@@ -10,6 +10,7 @@ use std::path::{Path, PathBuf};
 
 use super::atomic::OutputDir;
 use super::error::OutputError;
+use super::sink::TableSink;
 use super::units::Unit;
 
 /// One output column: a name, the unit to write it in, and its values in SI units.
@@ -81,18 +82,25 @@ fn quote_if_needed(cell: &str) -> std::borrow::Cow<'_, str> {
     }
 }
 
-/// Writes the header and the rows. Columns must have equal lengths ([`check_columns`]);
-/// a shorter column ends the table at its length.
-pub fn write_csv(out: &mut dyn Write, columns: &[CsvColumn<'_>]) -> io::Result<()> {
+/// The header line of `columns` (`t[s],gyro_x[deg/s]`, quoted where needed), with its `\n`.
+fn header_line(columns: &[CsvColumn<'_>]) -> String {
     let header: Vec<String> = columns
         .iter()
         .map(|c| quote_if_needed(&header_cell(c.name, c.unit)).into_owned())
         .collect();
-    out.write_all(header.join(",").as_bytes())?;
-    out.write_all(b"\n")?;
+    let mut text = header.join(",");
+    text.push('\n');
+    text
+}
+
+/// Writes the rows of `columns` (up to the shortest), `line` a reused buffer.
+fn write_rows(
+    out: &mut dyn Write,
+    columns: &[CsvColumn<'_>],
+    line: &mut Vec<u8>,
+) -> io::Result<()> {
     let rows = columns.iter().map(|c| c.values_si.len()).min().unwrap_or(0);
     let mut buffer = ryu::Buffer::new();
-    let mut line = Vec::with_capacity(32 * columns.len().max(1));
     for row in 0..rows {
         line.clear();
         for (k, c) in columns.iter().enumerate() {
@@ -103,9 +111,101 @@ pub fn write_csv(out: &mut dyn Write, columns: &[CsvColumn<'_>]) -> io::Result<(
             line.extend_from_slice(format_f64(&mut buffer, value).as_bytes());
         }
         line.push(b'\n');
-        out.write_all(&line)?;
+        out.write_all(line)?;
     }
+    Ok(())
+}
+
+/// Writes the header and the rows. Columns must have equal lengths ([`check_columns`]);
+/// a shorter column ends the table at its length.
+pub fn write_csv(out: &mut dyn Write, columns: &[CsvColumn<'_>]) -> io::Result<()> {
+    out.write_all(header_line(columns).as_bytes())?;
+    write_rows(
+        out,
+        columns,
+        &mut Vec::with_capacity(32 * columns.len().max(1)),
+    )?;
     out.flush()
+}
+
+/// A [`TableSink`] writing CSV (the format of [`write_csv`]) to `out`: the header with the
+/// first block, then each block's rows; the blocks of a table give the bytes [`write_csv`]
+/// gives for the whole table.
+pub struct CsvSink<W: Write + Send> {
+    out: W,
+    /// The output's name, for messages.
+    path: PathBuf,
+    /// Names and units fixed by the first block.
+    columns: Option<Vec<(String, Unit)>>,
+    line: Vec<u8>,
+}
+
+impl<W: Write + Send> CsvSink<W> {
+    /// A sink writing to `out`; `path` names it in messages.
+    pub fn new(out: W, path: impl Into<PathBuf>) -> Self {
+        CsvSink {
+            out,
+            path: path.into(),
+            columns: None,
+            line: Vec::new(),
+        }
+    }
+
+    fn io_error(&self) -> impl FnOnce(io::Error) -> OutputError + '_ {
+        move |cause| OutputError::Io {
+            path: self.path.clone(),
+            action: "write",
+            cause,
+        }
+    }
+
+    /// Ends the table (a table of no block gets no header) and hands the writer back,
+    /// flushed, for a caller that commits it.
+    pub fn finish_into(mut self) -> Result<W, OutputError> {
+        self.out.flush().map_err(self.io_error())?;
+        Ok(self.out)
+    }
+}
+
+impl<W: Write + Send> TableSink for CsvSink<W> {
+    fn write_block(&mut self, columns: &[CsvColumn<'_>]) -> Result<(), OutputError> {
+        check_columns(columns)?;
+        match &self.columns {
+            None => {
+                let header = header_line(columns);
+                self.out
+                    .write_all(header.as_bytes())
+                    .map_err(self.io_error())?;
+                self.columns = Some(
+                    columns
+                        .iter()
+                        .map(|c| (c.name.to_string(), c.unit))
+                        .collect(),
+                );
+            }
+            Some(fixed) => {
+                let same = fixed.len() == columns.len()
+                    && fixed
+                        .iter()
+                        .zip(columns)
+                        .all(|((name, unit), c)| name == c.name && *unit == c.unit);
+                if !same {
+                    return Err(OutputError::Refused {
+                        path: self.path.clone(),
+                        why: "a block of the table has other columns than its first block".into(),
+                    });
+                }
+            }
+        }
+        let mut line = std::mem::take(&mut self.line);
+        let written = write_rows(&mut self.out, columns, &mut line);
+        self.line = line;
+        written.map_err(self.io_error())
+    }
+
+    fn finish(self: Box<Self>) -> Result<(), OutputError> {
+        self.finish_into().map(drop)
+    }
 }
 
 impl OutputDir {
@@ -194,6 +294,42 @@ mod tests {
         for s in ["NaN", "inf", "-inf"] {
             assert!(!s.parse::<f64>().unwrap().is_finite());
         }
+    }
+
+    #[test]
+    fn blocks_through_the_sink_give_the_bytes_of_the_whole_table() {
+        let t: Vec<f64> = (0..10).map(|i| i as f64 * 0.125).collect();
+        let rate: Vec<f64> = (0..10).map(|i| (i as f64).sin()).collect();
+        let whole = |t: &[f64], r: &[f64]| {
+            let mut out = Vec::new();
+            write_csv(
+                &mut out,
+                &[
+                    CsvColumn::new("t", Unit::Second, t),
+                    CsvColumn::new("gyro_x", Unit::DegPerSecond, r),
+                ],
+            )
+            .unwrap();
+            out
+        };
+        let mut sink = CsvSink::new(Vec::new(), "f.csv");
+        for (a, b) in [(0, 0), (0, 3), (3, 4), (4, 10)] {
+            sink.write_block(&[
+                CsvColumn::new("t", Unit::Second, &t[a..b]),
+                CsvColumn::new("gyro_x", Unit::DegPerSecond, &rate[a..b]),
+            ])
+            .unwrap();
+        }
+        assert_eq!(sink.finish_into().unwrap(), whole(&t, &rate));
+        let mut sink = CsvSink::new(Vec::new(), "f.csv");
+        sink.write_block(&[CsvColumn::new("t", Unit::Second, &t)])
+            .unwrap();
+        let err = sink.write_block(&[CsvColumn::new("t", Unit::Millisecond, &t)]);
+        assert!(
+            err.unwrap_err()
+                .to_string()
+                .contains("f.csv: a block of the table has other columns")
+        );
     }
 
     #[test]
