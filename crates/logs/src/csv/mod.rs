@@ -32,6 +32,11 @@
 //! resolves the requests (`header`), parses the rows in parallel (`parse`) and checks the
 //! time base (`stamps`). [`open_table`] does the same for an [`Input`] (gzip, stdin, a
 //! progress bar); [`read_table`] and friends are the one-call forms.
+//!
+//! [`CsvReader::blocks`] reads the same rows in blocks ([`stream`]): the memory of a block,
+//! whatever the length of the log; [`CsvReader::read`] is that loop holding every block back
+//! until the end. The reader's limits (the longest line, the lines parsed at once) are
+//! [`MAX_LINE_BYTES`] and [`MAX_BLOCK_LINES`].
 
 mod error;
 mod header;

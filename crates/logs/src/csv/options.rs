@@ -191,6 +191,16 @@ pub enum TimeAxis {
     Stamps(Vec<f64>),
 }
 
+impl TimeAxis {
+    /// Number of samples.
+    pub fn samples(&self) -> usize {
+        match self {
+            TimeAxis::Stamps(t) => t.len(),
+            TimeAxis::Uniform { samples, .. } => *samples,
+        }
+    }
+}
+
 /// A log read into memory: the requested columns in SI units, the time base and what the time
 /// check found.
 #[derive(Clone, Debug, PartialEq)]
@@ -211,10 +221,7 @@ pub struct Table {
 impl Table {
     /// Number of samples (rows after the time repair).
     pub fn len(&self) -> usize {
-        match &self.time {
-            TimeAxis::Stamps(t) => t.len(),
-            TimeAxis::Uniform { samples, .. } => *samples,
-        }
+        self.time.samples()
     }
 
     /// Whether the table has no samples (never true for a table returned by the reader).

@@ -38,10 +38,7 @@ pub struct TableBlock {
 impl TableBlock {
     /// Rows in the block.
     pub fn len(&self) -> usize {
-        match &self.time {
-            TimeAxis::Stamps(t) => t.len(),
-            TimeAxis::Uniform { samples, .. } => *samples,
-        }
+        self.time.samples()
     }
 
     /// Whether the block has no rows (the reader never hands out one).
