@@ -172,13 +172,17 @@ pub fn run(args: &Args, ctx: &Context) -> anyhow::Result<()> {
             return Err(UsageError("--report and --out name the same file".into()).into());
         }
     }
-    for (name, v) in [
-        ("--r-deg2-s2", args.r_deg2_s2),
-        ("--q-deg2-s4", args.q_deg2_s4),
+    // R is a variance the gain divides by (a gyro without noise has no filter to design), so
+    // it must be positive; Q = 0 is a valid (constant-rate) model.
+    for (name, v, zero_ok) in [
+        ("--r-deg2-s2", args.r_deg2_s2, false),
+        ("--q-deg2-s4", args.q_deg2_s4, true),
     ] {
         if let Some(v) = v {
-            if !(v.is_finite() && v >= 0.0) {
-                return Err(UsageError(format!("{name} must be a number ≥ 0, got {v}")).into());
+            let ok = v.is_finite() && (v > 0.0 || (zero_ok && v == 0.0));
+            if !ok {
+                let bound = if zero_ok { "≥ 0" } else { "> 0" };
+                return Err(UsageError(format!("{name} must be a number {bound}, got {v}")).into());
             }
         }
     }

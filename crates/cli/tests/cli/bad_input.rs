@@ -373,6 +373,32 @@ fn usage_errors_exit_2_and_write_nothing() {
             "cannot be used with",
         ),
         (
+            &[
+                "filter",
+                "tests/data/good/basic.csv",
+                "--r-deg2-s2",
+                "0",
+                "--q-deg2-s4",
+                "0.3",
+                "--out",
+                out_s,
+            ],
+            "gyroaid: error: --r-deg2-s2 must be a number > 0, got 0\n",
+        ),
+        (
+            &[
+                "filter",
+                "tests/data/good/basic.csv",
+                "--r-deg2-s2",
+                "35",
+                "--q-deg2-s4",
+                "-1",
+                "--out",
+                out_s,
+            ],
+            "gyroaid: error: --q-deg2-s4 must be a number ≥ 0, got -1\n",
+        ),
+        (
             &["simulate", "--duration", "-1", "--out", out_s],
             "gyroaid: error: --duration must be a positive number of seconds, got -1\n",
         ),
