@@ -35,6 +35,7 @@
 
 mod error;
 mod header;
+mod number;
 mod options;
 mod parse;
 mod scan;

@@ -7,10 +7,11 @@ use std::io::Read;
 use rayon::prelude::*;
 
 use super::header::{HeaderField, Layout, NO_SLOT, Plan, delimiter_name};
+use super::number;
 use super::options::BLOCK_BYTES;
 use super::scan::{
     Blocks, LineMap, bytecount, count_fields, echo_text, escape_bytes, fill_into, is_blank,
-    skip_spaces, split_at_newlines, trim_cr,
+    split_at_newlines, trim_cr,
 };
 use crate::csv::error::{InputError, Location};
 
@@ -239,6 +240,10 @@ fn parse_block(
 }
 
 /// The hot loop: one chunk of whole lines into its windows of the columns.
+///
+/// One pass over the bytes: each cell is decoded where it starts and must end at a delimiter
+/// or the line end, so lines are not searched for their end first; a line's end is looked
+/// for only to skip a blank or comment line and to quote a line in an error.
 fn parse_chunk(
     plan: &Plan,
     chunk: &[u8],
@@ -247,6 +252,8 @@ fn parse_chunk(
 ) -> Result<ChunkOut, ChunkErr> {
     let delimiter = plan.delimiter;
     let tabs = delimiter != b'\t';
+    let is_space = |b: u8| b == b' ' || (tabs && b == b'\t');
+    let n = chunk.len();
     let mut out = ChunkOut {
         rows: 0,
         lines: 0,
@@ -254,27 +261,29 @@ fn parse_chunk(
     };
     let mut skipped = 0u64;
     let mut pos = 0;
-    while pos < chunk.len() {
-        let (line_end, next, terminated) = match memchr::memchr(b'\n', &chunk[pos..]) {
-            Some(i) => (pos + i, pos + i + 1, true),
-            None => (chunk.len(), chunk.len(), false),
-        };
-        let line = trim_cr(&chunk[pos..line_end]);
+    while pos < n {
+        let line_start = pos;
         let line_index = out.lines;
         out.lines += 1;
-        pos = next;
-        if line.is_empty() || plan.comment.is_some_and(|c| line[0] == c) || is_blank(line) {
-            skipped += 1;
-            continue;
+        let first = chunk[pos];
+        if matches!(first, b'\n' | b'\r' | b' ' | b'\t') || plan.comment == Some(first) {
+            let (line, next) = line_at(chunk, pos);
+            if line.is_empty() || plan.comment.is_some_and(|c| line[0] == c) || is_blank(line) {
+                skipped += 1;
+                pos = next;
+                continue;
+            }
         }
         if skipped > 0 && out.skips.last().is_none_or(|&(_, s)| s != skipped) {
             out.skips.push((out.rows, skipped));
         }
         let row = out.rows;
-        let mut p = 0;
+        let mut p = pos;
         let mut field = 0;
-        loop {
+        // Each turn reads the cell starting at `p` up to `stop`, the delimiter or line end after it.
+        let next = loop {
             if field == plan.n_fields {
+                let line = line_at(chunk, line_start).0;
                 return Err(ChunkErr {
                     line: line_index,
                     kind: ChunkErrKind::FieldCount {
@@ -284,78 +293,72 @@ fn parse_chunk(
                 });
             }
             let slot = plan.slot_of_field[field];
-            let ended;
+            let stop;
             if slot == NO_SLOT {
-                match memchr::memchr(delimiter, &line[p..]) {
-                    Some(i) => {
-                        p += i + 1;
-                        ended = false;
-                    }
-                    None => {
-                        p = line.len();
-                        ended = true;
-                    }
-                }
+                stop = memchr::memchr2(delimiter, b'\n', &chunk[p..]).map_or(n, |i| p + i);
             } else {
-                let start = skip_spaces(line, p, tabs);
-                let parsed = fast_float2::parse_partial::<f64, _>(&line[start..]);
-                let (value, after) = match parsed {
-                    Ok((value, n)) => (value, skip_spaces(line, start + n, tabs)),
-                    Err(_) => (f64::NAN, start),
-                };
-                let cell_end =
-                    || memchr::memchr(delimiter, &line[p..]).map_or(line.len(), |i| p + i);
-                let at_end = after == line.len();
-                if !at_end && line[after] != delimiter {
-                    return Err(cell_err(
-                        line_index,
-                        field,
-                        CellProblem::NotANumber,
-                        &line[p..cell_end()],
-                        line,
-                    ));
+                let mut start = p;
+                while start < n && is_space(chunk[start]) {
+                    start += 1;
                 }
-                if parsed.is_err() {
-                    // An empty cell.
-                    if !plan.slot_allow[slot as usize] {
-                        return Err(cell_err(
-                            line_index,
-                            field,
-                            CellProblem::NonFinite,
-                            &line[p..after],
-                            line,
-                        ));
+                let parsed = number::parse_partial(&chunk[start..]);
+                let mut after = parsed.map_or(start, |(_, used)| start + used);
+                while after < n && is_space(chunk[after]) {
+                    after += 1;
+                }
+                let ends = match chunk.get(after) {
+                    None => true,
+                    Some(&b) => {
+                        b == delimiter
+                            || b == b'\n'
+                            || (b == b'\r' && chunk.get(after + 1).is_none_or(|&c| c == b'\n'))
                     }
-                } else if !value.is_finite() && !plan.slot_allow[slot as usize] {
-                    return Err(cell_err(
-                        line_index,
-                        field,
-                        CellProblem::NonFinite,
-                        &line[p..after],
-                        line,
-                    ));
-                }
-                window[slot as usize][row] = value;
-                if at_end {
-                    p = line.len();
-                    ended = true;
+                };
+                let problem = if !ends {
+                    Some(CellProblem::NotANumber)
+                } else if plan.slot_allow[slot as usize] {
+                    None
                 } else {
-                    p = after + 1;
-                    ended = false;
+                    // An empty cell, or inf or NaN where they are not allowed.
+                    match parsed {
+                        Some((value, _)) if value.is_finite() => None,
+                        _ => Some(CellProblem::NonFinite),
+                    }
+                };
+                if let Some(problem) = problem {
+                    let line = line_at(chunk, line_start).0;
+                    let from = p - line_start;
+                    let text = match problem {
+                        CellProblem::NotANumber => {
+                            let to = memchr::memchr(delimiter, &line[from..])
+                                .map_or(line.len(), |i| from + i);
+                            &line[from..to]
+                        }
+                        CellProblem::NonFinite => &line[from..after - line_start],
+                    };
+                    return Err(cell_err(line_index, field, problem, text, line));
                 }
+                window[slot as usize][row] = parsed.map_or(f64::NAN, |(value, _)| value);
+                stop = after;
             }
             field += 1;
-            if ended {
-                break;
+            match chunk.get(stop) {
+                None => break n,
+                Some(&b) if b == delimiter => p = stop + 1,
+                Some(b'\n') => break stop + 1,
+                // A CR before the LF, or ending the input.
+                Some(_) => break (stop + 2).min(n),
             }
-        }
+        };
+        pos = next;
         if field != plan.n_fields {
+            let terminated = chunk[next - 1] == b'\n';
             let kind = if !terminated && at_eof {
                 ChunkErrKind::Truncated { found: field }
             } else {
                 ChunkErrKind::FieldCount {
                     found: field,
-                    line: line.to_vec(),
+                    line: line_at(chunk, line_start).0.to_vec(),
                 }
             };
             return Err(ChunkErr {
@@ -366,6 +369,15 @@ fn parse_chunk(
         out.rows += 1;
     }
     Ok(out)
+}
+
+/// The line starting at `start` without its line end, and where the next line starts.
+fn line_at(chunk: &[u8], start: usize) -> (&[u8], usize) {
+    let (end, next) = match memchr::memchr(b'\n', &chunk[start..]) {
+        Some(i) => (start + i, start + i + 1),
+        None => (chunk.len(), chunk.len()),
+    };
+    (trim_cr(&chunk[start..end]), next)
 }
 
 fn cell_err(line: u64, field: usize, problem: CellProblem, text: &[u8], whole: &[u8]) -> ChunkErr {

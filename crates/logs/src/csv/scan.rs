@@ -174,11 +174,3 @@ pub(super) fn split_at_newlines(block: &[u8], n: usize) -> Vec<&[u8]> {
     }
     chunks
 }
-
-#[inline]
-pub(super) fn skip_spaces(line: &[u8], mut p: usize, tabs: bool) -> usize {
-    while p < line.len() && (line[p] == b' ' || (tabs && line[p] == b'\t')) {
-        p += 1;
-    }
-    p
-}
