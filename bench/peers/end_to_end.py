@@ -20,13 +20,16 @@ pays them; the file is in the page cache for both after the first run):
   `gyroaid noise --columns gyro_x,gyro_y --nperseg N --taus octave --out DIR -q`, which also
   writes psd.csv, adev.csv and results.json (and fits the IEEE-952 terms).
 - `filter`: pandas.read_csv, scipy.signal.butter(2, 50, fs=800, output="sos") applied with
-  sosfilt (zero initial state) to gyro_x and gyro_y, DataFrame.to_csv of the time and the two
-  filtered columns; against `gyroaid filter --filter butterworth:2:50 --out FILE.csv -q`, which
-  writes the time, the raw and the filtered columns.
+  sosfilt to gyro_x and gyro_y, started in the steady state of the first sample
+  (`zi = sosfilt_zi(sos) * x[0]`, as gyroaid starts its low-passes), the two filtered columns
+  added to the frame and DataFrame.to_csv of all five; against
+  `gyroaid filter --filter butterworth:2:50 --out FILE.csv -q`, which writes the same five
+  columns (`t[s]`, the raw `gyro_x[deg/s]`, `gyro_y[deg/s]`, `rate_butterworth_x[deg/s]`,
+  `rate_butterworth_y[deg/s]`).
 
 Before timing, both sides' outputs are compared: the OADEV at every tau (same count, same taus,
 1e-9 relative), the Welch PSD (same frequencies, 1e-9 relative on the sum and 1e-6 on each
-bin), the filtered rates (1e-9 deg/s). The script stops if they differ. Runs alternate
+bin), the filtered rates (same header, 1e-9 deg/s). The script stops if they differ. Runs alternate
 (Python, gyroaid, Python, ...) and the best of `--repeats` is kept for each. The machine is
 usually shared: read the ratios (taken in the same minutes) rather than the seconds.
 """
@@ -61,10 +64,11 @@ import sys, pandas as pd, scipy.signal
 path, out = sys.argv[1], sys.argv[2]
 df = pd.read_csv(path)
 sos = scipy.signal.butter(2, 50.0, fs=800.0, output="sos")
-res = pd.DataFrame({"t[s]": df["t[s]"]})
-for c in ("gyro_x", "gyro_y"):
-    res[f"rate_butterworth_{c[-1]}[deg/s]"] = scipy.signal.sosfilt(sos, df[f"{c}[deg/s]"].to_numpy())
-res.to_csv(out, index=False)
+zi = scipy.signal.sosfilt_zi(sos)
+for c in ("x", "y"):
+    x = df[f"gyro_{c}[deg/s]"].to_numpy()
+    df[f"rate_butterworth_{c}[deg/s]"] = scipy.signal.sosfilt(sos, x, zi=zi * x[0])[0]
+df.to_csv(out, index=False)
 """
 
 
@@ -101,45 +105,37 @@ def run(cmd):
 
 
 def read_gyroaid_csv(path):
-    with open(path) as f:
-        header = f.readline().strip().split(",")
-    return header, np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2)
+    import pandas
+
+    df = pandas.read_csv(path, float_precision="round_trip")
+    return list(df.columns), df.to_numpy(dtype=float)
 
 
 def column(header, data, name):
     return data[:, header.index(name)]
 
 
-def check_noise(tmp, ours_dir, n):
+def check_noise(tmp, ours_dir):
     ref = np.load(os.path.join(tmp, "py_noise.npz"))
     h_adev, adev = read_gyroaid_csv(os.path.join(ours_dir, "adev.csv"))
     h_psd, psd = read_gyroaid_csv(os.path.join(ours_dir, "psd.csv"))
-    worst_dev, worst_psd = 0.0, 0.0
-    for c, axis in (("gyro_x", "x"), ("gyro_y", "y")):
-        taus = adev[:, 0]
+    worst_dev, worst_psd, worst_bin = 0.0, 0.0, 0.0
+    taus, f = column(h_adev, adev, "tau[s]"), column(h_psd, psd, "frequency[Hz]")
+    for c in ("gyro_x", "gyro_y"):
         assert len(taus) == len(ref[c + "_tau"]), f"{c}: tau lists differ in length"
         assert np.allclose(taus, ref[c + "_tau"], rtol=1e-12, atol=0), f"{c}: taus differ"
-        dev_name = next(h for h in h_adev if h.startswith(f"oadev_{c}") or h.startswith(f"{c}"))
-        ours = column(h_adev, adev, dev_name)
-        unit = dev_name[dev_name.index("[") + 1:dev_name.index("]")] if "[" in dev_name else ""
-        scale = np.pi / 180.0 if unit.startswith("rad") else 1.0
-        worst_dev = max(worst_dev, np.max(np.abs(ours / (ref[c + "_oadev"] * scale) - 1.0)))
-        f = psd[:, 0]
+        ours = column(h_adev, adev, f"{c}_oadev[deg/s]")
+        worst_dev = max(worst_dev, np.max(np.abs(ours / ref[c + "_oadev"] - 1.0)))
         assert len(f) == len(ref[c + "_f"]) and np.allclose(f, ref[c + "_f"], rtol=1e-12), \
             f"{c}: Welch frequencies differ"
-        psd_name = next(h for h in h_psd[1:] if c in h)
-        p = column(h_psd, psd, psd_name)
-        unit = psd_name[psd_name.index("[") + 1:psd_name.index("]")]
-        scale = (np.pi / 180.0) ** 2 if unit.startswith("rad") else 1.0
-        ref_p = ref[c + "_psd"] * scale
-        if "asd" in psd_name or "/√Hz" in unit or "sqrt" in unit:
-            ref_p = np.sqrt(ref_p)
+        p, ref_p = column(h_psd, psd, f"psd_{c}[deg^2/s^2/Hz]"), ref[c + "_psd"]
         worst_psd = max(worst_psd, abs(p.sum() / ref_p.sum() - 1.0))
-        worst_bin = np.max(np.abs(p[1:] / ref_p[1:] - 1.0))
-        assert worst_bin < 1e-6, f"{c}: a Welch bin differs by {worst_bin:.1e}"
+        worst_bin = max(worst_bin, np.max(np.abs(p[1:] / ref_p[1:] - 1.0)))
     assert worst_dev < 1e-9, f"OADEV differs from allantools by {worst_dev:.1e}"
     assert worst_psd < 1e-9, f"Welch total power differs from scipy by {worst_psd:.1e}"
-    return f"OADEV max rel diff {worst_dev:.1e} ({len(taus)} octave taus), Welch power {worst_psd:.1e}"
+    assert worst_bin < 1e-6, f"a Welch bin differs from scipy by {worst_bin:.1e}"
+    return (f"OADEV max rel diff {worst_dev:.1e} ({len(taus)} octave taus), Welch total power "
+            f"{worst_psd:.1e}, worst bin {worst_bin:.1e} ({len(f)} bins, nperseg {2 * (len(f) - 1)})")
 
 
 def check_filter(py_out, ours_out):
@@ -147,6 +143,7 @@ def check_filter(py_out, ours_out):
     h_ours, ours = read_gyroaid_csv(ours_out)
     assert ours.shape[0] == ref.shape[0], "row counts differ"
     worst = 0.0
+    assert h_ours == h_ref, f"columns differ: {h_ours} vs {h_ref}"
     for name in h_ref[1:]:
         worst = max(worst, np.max(np.abs(column(h_ours, ours, name) - column(h_ref, ref, name))))
     assert worst < 1e-9, f"filtered rates differ by {worst:.1e} deg/s"
@@ -196,7 +193,7 @@ def main():
             np.savetxt(taus_file, adev[:, 0], fmt="%.17g")
             peer = [py, "-c", PY_NOISE, path, str(nperseg), taus_file, os.path.join(tmp, "py_noise.npz")]
             run(peer)
-            print("noise agreement:", check_noise(tmp, ours_dir, args.rows), flush=True)
+            print("noise agreement:", check_noise(tmp, ours_dir), flush=True)
             peer[-1] = "-"
             results.append(("noise: read + Welch + OADEV octave", "pandas + scipy + allantools",
                             peer, ours))
