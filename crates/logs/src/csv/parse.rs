@@ -302,6 +302,16 @@ fn parse_chunk(
                     start += 1;
                 }
                 let parsed = number::parse_partial(&chunk[start..]);
+                // The common cell: a number right before the delimiter.
+                if let Some((value, used)) = parsed
+                    && chunk.get(start + used) == Some(&delimiter)
+                    && (value.is_finite() || plan.slot_allow[slot as usize])
+                {
+                    window[slot as usize][row] = value;
+                    field += 1;
+                    p = start + used + 1;
+                    continue;
+                }
                 let mut after = parsed.map_or(start, |(_, used)| start + used);
                 while after < n && is_space(chunk[after]) {
                     after += 1;
