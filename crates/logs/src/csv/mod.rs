@@ -20,10 +20,14 @@
 //!
 //! The input is read in blocks of [`BLOCK_BYTES`], each block cut at its last newline and
 //! split at newlines into chunks parsed in parallel (rayon), each chunk writing straight into
-//! its own window of the output columns, so no cell and no row allocates. Floats are decoded
-//! by `fast-float2` (the Eisel–Lemire algorithm with a big-decimal fallback, correctly rounded,
-//! same algorithm as the standard library's but decoding from bytes and reporting how much it
-//! consumed, which saves a separate search for each cell's end).
+//! its own window of the output columns, so no cell and no row allocates; the next block is
+//! read while this one is parsed. A chunk is parsed in one pass: each cell is decoded where it
+//! starts and must end at a delimiter or the line end (a line's end is searched for only to
+//! skip a blank or comment line, or to quote it in an error); cells nobody asked for are
+//! skipped with `memchr`. Numbers with at most 19 significant digits and a power of ten within
+//! ±22 (almost every number a logger prints) take the exact path of Clinger, with the digits
+//! read 8 at a time; the others go to `fast-float2` (the Eisel–Lemire algorithm with a
+//! big-decimal fallback). Both are correctly rounded, as `str::parse::<f64>`.
 //!
 //! # Layout
 //!
