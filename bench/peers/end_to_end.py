@@ -31,10 +31,14 @@ Before timing, both sides' outputs are compared: the OADEV at every tau (same co
 1e-9 relative), the Welch PSD (same frequencies, 1e-9 relative on the sum and 1e-6 on each
 bin), the filtered rates (same header, 1e-9 deg/s). The script stops if they differ. Runs alternate
 (Python, gyroaid, Python, ...) and the best of `--repeats` is kept for each. The machine is
-usually shared: read the ratios (taken in the same minutes) rather than the seconds.
+usually shared: read the ratios (taken in the same minutes) rather than the seconds. The CPU
+seconds (user + system over all threads, of the run with the best wall time) are printed too:
+on a loaded machine they move less than wall times, and their ratio says how much work each
+side does (gyroaid's runs on every core, the Python pipeline on one).
 """
 import argparse
 import os
+import resource
 import subprocess
 import sys
 import tempfile
@@ -99,15 +103,20 @@ def default_nperseg(n):
 
 
 def run(cmd):
+    """Wall time and CPU time (user + system, all threads) of one run of `cmd`."""
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
     t0 = time.perf_counter()
     subprocess.run(cmd, check=True, stdout=subprocess.DEVNULL)
-    return time.perf_counter() - t0
+    wall = time.perf_counter() - t0
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
+    return wall, cpu
 
 
 def read_gyroaid_csv(path):
     import pandas
 
-    df = pandas.read_csv(path, float_precision="round_trip")
+    df = pandas.read_csv(path)
     return list(df.columns), df.to_numpy(dtype=float)
 
 
@@ -206,14 +215,16 @@ def main():
             print("filter agreement:", check_filter(py_out, ours_out), flush=True)
             results.append(("filter: read + Butterworth + write", "pandas + sosfilt + to_csv",
                             peer, ours))
-        print(f"\n| job | Python pipeline | gyroaid | ratio |\n| --- | --- | --- | --- |")
+        print("\n| job | Python pipeline | gyroaid | ratio | CPU s, Python / gyroaid | CPU ratio |")
+        print("| --- | --- | --- | --- | --- | --- |")
         for name, peer_name, peer, ours in results:
-            best_peer, best_ours = float("inf"), float("inf")
+            best_peer, best_ours = (float("inf"),) * 2, (float("inf"),) * 2
             for _ in range(args.repeats):
                 best_peer = min(best_peer, run(peer))
                 best_ours = min(best_ours, run(ours))
-            print(f"| {name} | {peer_name} {best_peer:.2f} s | {best_ours:.3f} s "
-                  f"| {best_peer / best_ours:.1f}x |", flush=True)
+            print(f"| {name} | {peer_name} {best_peer[0]:.2f} s | {best_ours[0]:.3f} s "
+                  f"| {best_peer[0] / best_ours[0]:.1f}x | {best_peer[1]:.2f} / {best_ours[1]:.2f} "
+                  f"| {best_peer[1] / best_ours[1]:.1f}x |", flush=True)
 
 
 if __name__ == "__main__":
