@@ -2,7 +2,7 @@
 """Reading speed of gyroaid's CSV reader against pandas.read_csv, on the same file.
 
 Generates (once) a 10^7-row CSV with four numeric columns `t[s],a,b,c` OUTSIDE the repository
-(default /tmp/gyroaid-bench/rows1e7.csv, about 370 MB), then reads it with pandas.read_csv
+(default /tmp/gyroaid-bench/rows1e7.csv, about 480 MB), then reads it with pandas.read_csv
 (default C engine, best of 3) and with gyroaid (the `csv_read` bench in its timed mode, best
 of 5), and prints MB/s of both and their ratio.
 
