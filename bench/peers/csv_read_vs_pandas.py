@@ -39,19 +39,25 @@ def generate(path, rows):
     os.replace(path + ".part", path)
 
 
+def bench_file(path, rows, make):
+    """The repository and the size (MB) of the benchmark file `path`, made by `make(path, rows)`
+    unless it exists; a path inside the repository is refused."""
+    repo = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+    if os.path.abspath(path).startswith(repo + os.sep):
+        sys.exit("the benchmark file must be outside the repository")
+    if not os.path.exists(path):
+        print(f"generating {path} ({rows} rows) ...", flush=True)
+        make(path, rows)
+    return repo, os.path.getsize(path) / 1e6
+
+
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--rows", type=int, default=10_000_000)
     ap.add_argument("--file", default=None)
     args = ap.parse_args()
     path = args.file or f"/tmp/gyroaid-bench/rows{args.rows:.0e}.csv".replace("+0", "")
-    repo = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
-    if os.path.abspath(path).startswith(repo + os.sep):
-        sys.exit("the benchmark file must be outside the repository")
-    if not os.path.exists(path):
-        print(f"generating {path} ({args.rows} rows) ...", flush=True)
-        generate(path, args.rows)
-    size_mb = os.path.getsize(path) / 1e6
+    repo, size_mb = bench_file(path, args.rows, generate)
 
     best = float("inf")
     for _ in range(3):

@@ -46,6 +46,8 @@ import time
 
 import numpy as np
 
+from csv_read_vs_pandas import bench_file
+
 FS_HZ = 800.0
 
 PY_NOISE = r"""
@@ -170,14 +172,8 @@ def main():
     args = ap.parse_args()
     if args.quick:
         args.rows, args.repeats = 200_000, 1
-    repo = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
     path = args.file or f"/tmp/gyroaid-bench/e2e_rows{args.rows}.csv"
-    if os.path.abspath(path).startswith(repo + os.sep):
-        sys.exit("the benchmark file must be outside the repository")
-    if not os.path.exists(path):
-        print(f"generating {path} ({args.rows} rows) ...", flush=True)
-        generate(path, args.rows)
-    size_mb = os.path.getsize(path) / 1e6
+    repo, size_mb = bench_file(path, args.rows, generate)
     exe = args.gyroaid
     if exe is None:
         subprocess.run(["cargo", "build", "--release", "-q", "-p", "gyroaid"], cwd=repo, check=True)
