@@ -2,7 +2,7 @@
 """Reading speed of gyroaid's CSV reader against pandas.read_csv, on the same file.
 
 Generates (once) a 10^7-row CSV with four numeric columns `t[s],a,b,c` OUTSIDE the repository
-(default /tmp/gyroaid-bench/rows1e7.csv, about 370 MB), then reads it with pandas.read_csv
+(default /tmp/gyroaid-bench/rows1e7.csv, about 480 MB), then reads it with pandas.read_csv
 (default C engine, best of 3) and with gyroaid (the `csv_read` bench in its timed mode, best
 of 5), and prints MB/s of both and their ratio.
 
@@ -39,19 +39,25 @@ def generate(path, rows):
     os.replace(path + ".part", path)
 
 
+def bench_file(path, rows, make):
+    """The repository and the size (MB) of the benchmark file `path`, made by `make(path, rows)`
+    unless it exists; a path inside the repository is refused."""
+    repo = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+    if os.path.abspath(path).startswith(repo + os.sep):
+        sys.exit("the benchmark file must be outside the repository")
+    if not os.path.exists(path):
+        print(f"generating {path} ({rows} rows) ...", flush=True)
+        make(path, rows)
+    return repo, os.path.getsize(path) / 1e6
+
+
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--rows", type=int, default=10_000_000)
     ap.add_argument("--file", default=None)
     args = ap.parse_args()
     path = args.file or f"/tmp/gyroaid-bench/rows{args.rows:.0e}.csv".replace("+0", "")
-    repo = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
-    if os.path.abspath(path).startswith(repo + os.sep):
-        sys.exit("the benchmark file must be outside the repository")
-    if not os.path.exists(path):
-        print(f"generating {path} ({args.rows} rows) ...", flush=True)
-        generate(path, args.rows)
-    size_mb = os.path.getsize(path) / 1e6
+    repo, size_mb = bench_file(path, args.rows, generate)
 
     best = float("inf")
     for _ in range(3):
