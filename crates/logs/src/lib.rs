@@ -44,6 +44,8 @@
 //! bare name is instance 0.
 
 mod blackbox;
+#[cfg(feature = "columnar")]
+pub mod columnar;
 pub mod csv;
 mod error;
 mod select;

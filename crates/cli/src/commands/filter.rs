@@ -45,6 +45,7 @@ use crate::io::exit::UsageError;
 use crate::io::log::{
     PlatformLogArgs, accel_requests, gyro_requests, read_platform_log, read_static_log,
 };
+use crate::io::columnar_out::TableFormat;
 use crate::io::output::{Outputs, is_stdout};
 use crate::io::platform::{load_platform, platform_at_rate};
 use crate::io::{ColumnRequest, Input, Quantity};
@@ -271,7 +272,12 @@ pub fn run(args: &Args, ctx: &Context) -> anyhow::Result<()> {
         let html = html::filter(&result, figures, &ctx.command_line).render();
         files.write_bytes(path, html.as_bytes())?;
     }
-    files.write_data(&args.out, |w| csv::filtered_log(w, &table, &filtered))?;
+    match TableFormat::of(&args.out) {
+        Some(format) => files.write_table(&args.out, format, |sink| {
+            csv::filtered_log_table(sink, &table, &filtered)
+        })?,
+        None => files.write_data(&args.out, |w| csv::filtered_log(w, &table, &filtered))?,
+    }
     if to_stdout {
         files.commit()?;
         // The CSV is on standard output: the summary goes to standard error.

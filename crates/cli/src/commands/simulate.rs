@@ -18,6 +18,7 @@ use super::Context;
 use crate::export::csv;
 use crate::export::results::SimulateResult;
 use crate::io::exit::UsageError;
+use crate::io::columnar_out::TableFormat;
 use crate::io::output::{Outputs, is_gzip, is_stdout};
 use crate::io::platform::load_platform;
 
@@ -201,7 +202,12 @@ pub fn run(args: &Args, ctx: &Context) -> anyhow::Result<()> {
         gzip: is_gzip(&args.out),
     };
     let mut files = Outputs::new();
-    files.write_data(&args.out, |w| csv::simulated_log(w, &output))?;
+    match TableFormat::of(&args.out) {
+        Some(format) => files.write_table(&args.out, format, |sink| {
+            csv::simulated_log_table(sink, &output)
+        })?,
+        None => files.write_data(&args.out, |w| csv::simulated_log(w, &output))?,
+    }
     files.commit_then(|_| {
         if ctx.json {
             crate::io::json::print_json(&result)

@@ -7,7 +7,7 @@ use gyroaid_analysis::array_eval::ArrayEvaluation;
 use gyroaid_analysis::filter_response::Responses;
 use gyroaid_analysis::log_filter::FilteredLog;
 use gyroaid_analysis::reproduce::Reproduction;
-use gyroaid_analysis::sim::SimOutput;
+use gyroaid_analysis::sim::{ColumnData, SimOutput};
 use gyroaid_analysis::stabilize::StabilizeReport;
 use gyroaid_core::units::DEG_PER_RAD;
 
@@ -15,13 +15,36 @@ use super::results::{DelayResult, NoiseResult};
 
 use crate::io::OutputError;
 use crate::io::atomic::OutputDir;
+use crate::io::columnar_out::write_in_blocks;
 use crate::io::csv_out::{CsvColumn, check_columns, format_f64, write_csv};
+use crate::io::sink::TableSink;
 use crate::io::{Quantity, Table, Unit};
 
 /// `gyroaid filter`'s log: `t[s]`, every column read (rates in deg/s, angular accelerations in
 /// deg/s², accelerations in m/s²), the angular acceleration solved from the array
 /// (`alpha_array_<axis>[deg/s^2]`) and the filtered rates (`rate_<filter>_<axis>[deg/s]`).
 pub fn filtered_log(w: &mut dyn Write, table: &Table, log: &FilteredLog) -> io::Result<()> {
+    with_filtered_columns(table, log, |csv| {
+        check_columns(csv).map_err(io::Error::other)?;
+        write_csv(w, csv)
+    })
+}
+
+/// [`filtered_log`]'s columns written to a table sink (a columnar `--out`), in blocks.
+pub fn filtered_log_table(
+    sink: &mut dyn TableSink,
+    table: &Table,
+    log: &FilteredLog,
+) -> Result<(), OutputError> {
+    with_filtered_columns(table, log, |columns| write_in_blocks(sink, columns))
+}
+
+/// Calls `use_columns` with the columns of [`filtered_log`].
+fn with_filtered_columns<R>(
+    table: &Table,
+    log: &FilteredLog,
+    use_columns: impl FnOnce(&[CsvColumn<'_>]) -> R,
+) -> R {
     let times = table.times_s();
     let alpha_names: Vec<String> = log
         .alpha_from_array_rad_s2
@@ -49,8 +72,7 @@ pub fn filtered_log(w: &mut dyn Write, table: &Table, log: &FilteredLog) -> io::
     for (name, v) in out_names.iter().zip(&log.outputs_rad_s) {
         csv.push(CsvColumn::new(name, Unit::DegPerSecond, v));
     }
-    check_columns(&csv).map_err(io::Error::other)?;
-    write_csv(w, &csv)
+    use_columns(&csv)
 }
 
 /// `"gyro_x[deg/s]"` → `"gyro_x"` for CSV column names (letters, digits, `_`).
@@ -494,6 +516,26 @@ fn deg(v: f64) -> f64 {
 }
 
 /// `gyroaid simulate`'s log: every column of the simulation, in the unit its header names.
+/// [`simulated_log`]'s columns written to a table sink (a columnar `--out`), in blocks; the
+/// values are handed over in SI and written in each column's unit.
+pub fn simulated_log_table(sink: &mut dyn TableSink, output: &SimOutput) -> Result<(), OutputError> {
+    let columns = output.columns();
+    let times: Vec<f64> = (0..output.len()).map(|k| output.time_s(k)).collect();
+    let mut table = Vec::with_capacity(columns.len());
+    for c in &columns {
+        let unit = Unit::parse(c.unit).ok_or_else(|| OutputError::BadName {
+            name: format!("{} (a simulated column in an unknown unit)", c.header()),
+        })?;
+        let values = match c.data {
+            ColumnData::Time { .. } => &times[..],
+            ColumnData::Samples(d) => d,
+        };
+        table.push(CsvColumn::new(&c.name, unit, values));
+    }
+    write_in_blocks(sink, &table)
+}
+
+/// `gyroaid simulate`'s log, as CSV.
 pub fn simulated_log(w: &mut dyn Write, output: &SimOutput) -> io::Result<()> {
     let columns = output.columns();
     let headers: Vec<String> = columns.iter().map(|c| c.header()).collect();

@@ -15,7 +15,7 @@
 //! folders and files a command writes.
 
 use std::fs::{self, File, OpenOptions};
-use std::io::{self, BufWriter, Write};
+use std::io::{self, BufWriter, Seek, SeekFrom, Write};
 use std::path::{Component, Path, PathBuf};
 use std::sync::atomic::{AtomicU64, Ordering};
 
@@ -185,6 +185,40 @@ impl Write for AtomicFile {
     }
 }
 
+impl Seek for AtomicFile {
+    fn seek(&mut self, pos: SeekFrom) -> io::Result<u64> {
+        self.writer.as_mut().expect("seek after finish").seek(pos)
+    }
+}
+
+/// An output that can be written and sought: a staged file, for the columnar formats
+/// ([`super::columnar_out`]).
+pub trait WriteSeek: Write + Seek + Send {}
+
+impl<T: Write + Seek + Send> WriteSeek for T {}
+
+/// A stream (device, FIFO) handed to a writer that takes [`WriteSeek`] but never seeks.
+struct NoSeek<W>(W);
+
+impl<W: Write> Write for NoSeek<W> {
+    fn write(&mut self, buf: &[u8]) -> io::Result<usize> {
+        self.0.write(buf)
+    }
+
+    fn flush(&mut self) -> io::Result<()> {
+        self.0.flush()
+    }
+}
+
+impl<W> Seek for NoSeek<W> {
+    fn seek(&mut self, _: SeekFrom) -> io::Result<u64> {
+        Err(io::Error::new(
+            io::ErrorKind::Unsupported,
+            "a device or FIFO cannot seek",
+        ))
+    }
+}
+
 impl Drop for AtomicFile {
     fn drop(&mut self) {
         drop(self.writer.take());
@@ -335,6 +369,43 @@ impl OutputDir {
         Ok(self.dir.join(check_name(name)?))
     }
 
+    /// [`OutputDir::write`] for a format written through [`Seek`] (a columnar table): the
+    /// staged file can seek; a character device or FIFO is refused when `needs_seek` (a
+    /// `.npy` patches its row count at the end), else written straight through, any seek
+    /// failing.
+    pub fn write_seekable(
+        &mut self,
+        name: &str,
+        needs_seek: bool,
+        write: impl FnOnce(&mut dyn WriteSeek) -> io::Result<()>,
+    ) -> Result<PathBuf, OutputError> {
+        let named = self.target(name)?;
+        let parent = parent_of(&named).to_path_buf();
+        self.create_dirs(&parent)?;
+        let target = match target::resolve(&named)? {
+            Target::Stream(path) if needs_seek => {
+                return Err(OutputError::Refused {
+                    path,
+                    why: "this format writes its row count last, in its header, so it needs a regular file, not a device or FIFO".into(),
+                });
+            }
+            Target::Stream(path) => {
+                let file = target::open_stream(&path)?;
+                let mut w = NoSeek(BufWriter::with_capacity(1 << 20, file));
+                write(&mut w)
+                    .and_then(|_| w.flush())
+                    .map_err(io_error(&path, "write"))?;
+                return Ok(named);
+            }
+            Target::Replace(path) => path,
+        };
+        self.check_unstaged(name, &target)?;
+        let mut write = Some(write);
+        self.stage(named, target, &mut |file| {
+            (write.take().expect("written once"))(file)
+        })
+    }
+
     /// Stages the file `name` (a relative path inside the folder), written by `write`. What
     /// the name is decides how ([`target::resolve`]): a character device or FIFO is written
     /// now, directly; a folder or an input of the run is refused.
@@ -353,11 +424,28 @@ impl OutputDir {
             }
             Target::Replace(path) => path,
         };
+        self.check_unstaged(name, &target)?;
+        let mut write = Some(write);
+        self.stage(named, target, &mut |file| {
+            (write.take().expect("written once"))(file)
+        })
+    }
+
+    fn check_unstaged(&self, name: &str, target: &Path) -> Result<(), OutputError> {
         if self.staged.iter().any(|s| s.target == target) {
             return Err(OutputError::BadName {
                 name: format!("{name} (written twice)"),
             });
         }
+        Ok(())
+    }
+
+    fn stage(
+        &mut self,
+        named: PathBuf,
+        target: PathBuf,
+        write: &mut dyn FnMut(&mut AtomicFile) -> io::Result<()>,
+    ) -> Result<PathBuf, OutputError> {
         let mut file = match AtomicFile::create(&target) {
             // A run that failed at the same moment removed the folder it had created.
             Err(OutputError::Io { cause, .. }) if cause.kind() == io::ErrorKind::NotFound => {

@@ -31,6 +31,16 @@ pub enum OpenLog<'p> {
     Csv(OpenTable<'p>),
     /// A flight-controller log.
     Flight(FlightLog),
+    /// A Parquet, Arrow IPC or `.npy` log, its schema read.
+    #[cfg(feature = "columnar")]
+    Columnar(ColumnarLog<'p>),
+}
+
+/// A columnar log ([`gyroaid_logs::columnar`]) and the progress bar its read reports to.
+#[cfg(feature = "columnar")]
+pub struct ColumnarLog<'p> {
+    reader: gyroaid_logs::columnar::ColumnarReader,
+    progress: &'p dyn Progress,
 }
 
 impl OpenLog<'_> {
@@ -39,6 +49,8 @@ impl OpenLog<'_> {
         match self {
             OpenLog::Csv(t) => t.has_column(request),
             OpenLog::Flight(f) => f.has_column(request),
+            #[cfg(feature = "columnar")]
+            OpenLog::Columnar(c) => c.reader.has_column(request),
         }
     }
 
@@ -47,19 +59,41 @@ impl OpenLog<'_> {
         match self {
             OpenLog::Csv(t) => Ok(t.read(requests)?),
             OpenLog::Flight(f) => f.read(requests, false),
+            #[cfg(feature = "columnar")]
+            OpenLog::Columnar(c) => Ok(c.reader.read(requests, c.progress)?),
         }
     }
 }
 
 /// Opens `input` by its content: a file starting with the ULog magic bytes or holding the
-/// blackbox start line is a flight-controller log (`choice` picks the log and topic); anything
-/// else, and standard input, is CSV (gzip by extension or magic bytes).
+/// blackbox start line is a flight-controller log (`choice` picks the log and topic); one
+/// starting with `PAR1`, `ARROW1`, an Arrow stream's schema message or `\x93NUMPY` a columnar
+/// log (feature `columnar`); anything else, and standard input, is CSV (gzip by extension or
+/// magic bytes).
 pub fn open_log<'p>(
     input: &Input,
     options: &ReadOptions,
     choice: &FlightChoice,
     progress: &'p dyn Progress,
 ) -> anyhow::Result<OpenLog<'p>> {
+    #[cfg(feature = "columnar")]
+    if let Input::Path(path) = input
+        && let Some(format) = gyroaid_logs::columnar::sniff(path)
+    {
+        if *choice != FlightChoice::default() {
+            return Err(UsageError(format!(
+                "{}: --topic and --log-index choose within a PX4 ULog or blackbox log; this input is {}",
+                input.display_name(),
+                format.name()
+            ))
+            .into());
+        }
+        note_input(path);
+        return Ok(OpenLog::Columnar(ColumnarLog {
+            reader: gyroaid_logs::columnar::ColumnarReader::open(path, options)?,
+            progress,
+        }));
+    }
     if let Input::Path(path) = input
         && sniff(path).is_some()
     {
@@ -376,6 +410,8 @@ impl ColumnLogArgs {
         let table = match open_log(&input, &options, &self.read.flight_choice(), progress)? {
             OpenLog::Csv(t) => t.read(&requests)?,
             OpenLog::Flight(f) => f.read(&requests, true)?,
+            #[cfg(feature = "columnar")]
+            log @ OpenLog::Columnar(_) => log.read(&requests)?,
         };
         self.window.apply(table)
     }

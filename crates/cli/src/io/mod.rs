@@ -9,6 +9,8 @@
 //!   [`units`] (units in headers, `gyro_x[deg/s]`, and their SI factors) and [`time`] (time
 //!   stamps checked and repaired: duplicates, gaps, irregular rate);
 //! - [`flight`]: PX4 ULog and blackbox logs (told by content) read into the same [`Table`];
+//!   Parquet, Arrow IPC and `.npy` logs (told by content too) are read by
+//!   [`gyroaid_logs::columnar`] into it as well;
 //! - [`args`]: the shared input flags (`--rate`, `--time`, `--gaps`, ...) for clap;
 //! - [`platform`]: the platform file, loaded and validated once, matched to a log's rate.
 //!
@@ -17,6 +19,8 @@
 //!   top of
 //! - [`atomic`]: atomic file writes and output-folder staging;
 //! - [`csv_out`]: CSV with unit headers, fast float formatting;
+//! - [`sink`]: tables written in row blocks ([`sink::TableSink`]);
+//! - [`columnar_out`]: Parquet, Arrow IPC (Feather) and `.npy` tables, by extension;
 //! - [`json`]: JSON results with units in their keys;
 //! - [`target`]: what an output path is (file, folder, device, link, one of the inputs) and
 //!   how it may be written;
@@ -29,6 +33,7 @@
 pub mod args;
 pub mod atomic;
 pub mod cleanup;
+pub mod columnar_out;
 pub mod csv_out;
 mod error;
 pub mod exit;
@@ -38,6 +43,7 @@ pub mod log;
 pub mod output;
 pub mod platform;
 pub mod progress;
+pub mod sink;
 pub mod target;
 
 pub use args::ReadArgs;

@@ -10,7 +10,9 @@ use std::io::Write;
 use std::path::{Path, PathBuf};
 
 use super::atomic::OutputDir;
+use super::columnar_out::TableFormat;
 use super::error::OutputError;
+use super::sink::TableSink;
 
 /// Whether an output path is `-`, standard output.
 pub fn is_stdout(path: &Path) -> bool {
@@ -71,6 +73,33 @@ fn write_maybe_gzip(
     }
 }
 
+/// A file's name and its folder (`.` for a bare name).
+fn split_path(path: &Path) -> Result<(String, PathBuf), OutputError> {
+    let name = path
+        .file_name()
+        .and_then(|n| n.to_str())
+        .ok_or_else(|| OutputError::BadName {
+            name: path.display().to_string(),
+        })?
+        .to_string();
+    let parent = match path.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
+        _ => PathBuf::from("."),
+    };
+    Ok((name, parent))
+}
+
+/// A refusal named as the user typed the path, not as `./name`.
+fn named_as_typed(e: OutputError, path: &Path) -> OutputError {
+    match e {
+        OutputError::Refused { why, .. } => OutputError::Refused {
+            path: path.to_path_buf(),
+            why,
+        },
+        e => e,
+    }
+}
+
 /// The outputs of one run: files staged in their folders' [`OutputDir`]s, nothing visible
 /// until [`Outputs::commit`]; dropped without a commit (an error), every staged file and every
 /// folder the run created are removed.
@@ -114,27 +143,10 @@ impl Outputs {
         path: &Path,
         write: impl FnOnce(&mut dyn Write) -> std::io::Result<()>,
     ) -> Result<PathBuf, OutputError> {
-        let name = path
-            .file_name()
-            .and_then(|n| n.to_str())
-            .ok_or_else(|| OutputError::BadName {
-                name: path.display().to_string(),
-            })?
-            .to_string();
-        let parent = match path.parent() {
-            Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
-            _ => PathBuf::from("."),
-        };
+        let (name, parent) = split_path(path)?;
         self.folder(&parent)?
             .write(&name, write)
-            .map_err(|e| match e {
-                // Named as the user typed it, not as `./name`.
-                OutputError::Refused { why, .. } => OutputError::Refused {
-                    path: path.to_path_buf(),
-                    why,
-                },
-                e => e,
-            })
+            .map_err(|e| named_as_typed(e, path))
     }
 
     /// Stages `bytes` as the file `path`.
@@ -156,6 +168,51 @@ impl Outputs {
         } else {
             self.write(path, |w| write_maybe_gzip(w, gzip, write))
                 .map(|_| ())
+        }
+    }
+
+    /// A table asked for with `--out PATH` in a columnar format ([`TableFormat`], chosen by
+    /// the extension): staged as the file `path`, `fill` handing its rows to the format's
+    /// [`TableSink`]. Refused for standard output, and (for `.npy`, which seeks back) for a
+    /// device or FIFO; without the `columnar` feature, refused with a note saying so.
+    pub fn write_table(
+        &mut self,
+        path: &Path,
+        format: TableFormat,
+        fill: impl FnOnce(&mut dyn TableSink) -> Result<(), OutputError>,
+    ) -> Result<(), OutputError> {
+        if is_stdout(path) {
+            return Err(OutputError::Refused {
+                path: path.to_path_buf(),
+                why: format!(
+                    "a {} table is written to a file, not standard output",
+                    format.name()
+                ),
+            });
+        }
+        #[cfg(feature = "columnar")]
+        {
+            let (name, parent) = split_path(path)?;
+            self.folder(&parent)?
+                .write_seekable(&name, format.needs_seek(), |w| {
+                    let mut sink = super::columnar_out::sink(format, path, w);
+                    fill(sink.as_mut())
+                        .and_then(|()| sink.finish())
+                        .map_err(std::io::Error::other)
+                })
+                .map(|_| ())
+                .map_err(|e| named_as_typed(e, path))
+        }
+        #[cfg(not(feature = "columnar"))]
+        {
+            let _ = fill;
+            Err(OutputError::Refused {
+                path: path.to_path_buf(),
+                why: format!(
+                    "this gyroaid was built without the `columnar` feature, so it cannot write {}; name a .csv output",
+                    format.name()
+                ),
+            })
         }
     }
 

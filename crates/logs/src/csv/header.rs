@@ -91,13 +91,13 @@ pub(super) fn read_header<R: Read>(
 }
 
 /// One header cell: as written, and split into name and unit.
-pub(super) struct HeaderField {
-    pub(super) header: String,
-    pub(super) name: String,
-    pub(super) unit: UnitSuffix,
+pub(crate) struct HeaderField {
+    pub(crate) header: String,
+    pub(crate) name: String,
+    pub(crate) unit: UnitSuffix,
 }
 
-pub(super) fn delimiter_name(d: u8) -> &'static str {
+pub(crate) fn delimiter_name(d: u8) -> &'static str {
     match d {
         b';' => "semicolon",
         b'\t' => "tab",
@@ -147,15 +147,15 @@ fn parse_header(
 }
 
 /// A request matched to its header field.
-pub(super) struct Resolved {
-    pub(super) field: usize,
-    pub(super) unit: Unit,
-    pub(super) quantity: Quantity,
-    pub(super) allow_non_finite: bool,
+pub(crate) struct Resolved {
+    pub(crate) field: usize,
+    pub(crate) unit: Unit,
+    pub(crate) quantity: Quantity,
+    pub(crate) allow_non_finite: bool,
 }
 
 /// The header fields a request names: by header text or name, else by name ignoring case.
-pub(super) fn matching_fields(fields: &[HeaderField], request: &ColumnRequest) -> Vec<usize> {
+pub(crate) fn matching_fields(fields: &[HeaderField], request: &ColumnRequest) -> Vec<usize> {
     let find = |pred: &dyn Fn(&HeaderField) -> bool| -> Vec<usize> {
         fields
             .iter()
@@ -173,7 +173,7 @@ pub(super) fn matching_fields(fields: &[HeaderField], request: &ColumnRequest) -
 }
 
 /// Matches a request to its header field and settles its unit.
-pub(super) fn resolve(
+pub(crate) fn resolve(
     name: &str,
     header_line: u64,
     fields: &[HeaderField],
@@ -253,7 +253,7 @@ pub(super) fn resolve(
 
 /// The time column to read: the one named, one named as in [`TIME_COLUMN_NAMES`], or none
 /// (uniform samples at the given rate; an error when no rate is given).
-pub(super) fn time_request(
+pub(crate) fn time_request(
     name: &str,
     header_line: u64,
     header_fields: &[HeaderField],
@@ -286,33 +286,33 @@ pub(super) fn time_request(
     Ok(time_request)
 }
 
-pub(super) const NO_SLOT: u32 = u32::MAX;
+pub(crate) const NO_SLOT: u32 = u32::MAX;
 
 /// What the chunk parsers need to know.
-pub(super) struct Plan {
-    pub(super) delimiter: u8,
-    pub(super) comment: Option<u8>,
-    pub(super) n_fields: usize,
+pub(crate) struct Plan {
+    pub(crate) delimiter: u8,
+    pub(crate) comment: Option<u8>,
+    pub(crate) n_fields: usize,
     /// For each field, the output slot, or [`NO_SLOT`].
-    pub(super) slot_of_field: Vec<u32>,
-    pub(super) slot_allow: Vec<bool>,
+    pub(crate) slot_of_field: Vec<u32>,
+    pub(crate) slot_allow: Vec<bool>,
 }
 
 /// Where each requested column goes: the requests matched to fields (data columns first, then
 /// the time column), one output slot per distinct field, and the parsers' [`Plan`].
-pub(super) struct Layout {
+pub(crate) struct Layout {
     /// The requests, in order, then the time request.
-    pub(super) resolved: Vec<Resolved>,
+    pub(crate) resolved: Vec<Resolved>,
     /// The field of each slot.
-    pub(super) slot_fields: Vec<usize>,
+    pub(crate) slot_fields: Vec<usize>,
     /// The slot of each request.
-    pub(super) slot_of_request: Vec<usize>,
+    pub(crate) slot_of_request: Vec<usize>,
     /// What the row parsers need.
-    pub(super) plan: Plan,
+    pub(crate) plan: Plan,
 }
 
 /// Resolves the requests against the header (see [`Layout`]).
-pub(super) fn layout(
+pub(crate) fn layout(
     name: &str,
     header_line: u64,
     header_fields: &[HeaderField],

@@ -34,11 +34,11 @@
 //! progress bar); [`read_table`] and friends are the one-call forms.
 
 mod error;
-mod header;
+pub(crate) mod header;
 mod options;
 mod parse;
 mod scan;
-mod stamps;
+pub(crate) mod stamps;
 pub mod time;
 pub mod units;
 
@@ -53,7 +53,7 @@ pub use options::{
 };
 
 pub use error::{InputError, Location, num};
-use header::HeaderField;
+pub(crate) use header::HeaderField;
 use scan::Blocks;
 pub use stamps::time_defect_error;
 pub use time::{DuplicatePolicy, GapPolicy, IrregularPolicy, TimePolicy, TimeReport};
@@ -296,34 +296,54 @@ impl<R: Read + Send> CsvReader<R> {
             columns.len(),
             time_request.as_ref(),
         )?;
-        let data = &mut rows.data;
-        let mut used = vec![false; data.len()];
-        let mut out_columns = Vec::with_capacity(columns.len());
-        for (i, r) in layout.resolved.iter().take(columns.len()).enumerate() {
-            let slot = layout.slot_of_request[i];
-            let values =
-                if used[slot] || layout.slot_of_request[i + 1..columns.len()].contains(&slot) {
-                    data[slot].clone()
-                } else {
-                    std::mem::take(&mut data[slot])
-                };
-            used[slot] = true;
-            let field = &self.fields[r.field];
-            out_columns.push(Column {
-                name: field.name.clone(),
-                header: field.header.clone(),
-                unit: r.unit,
-                quantity: r.quantity,
-                values,
-            });
-        }
-        Ok(Table {
-            source: self.name,
-            columns: out_columns,
+        Ok(assemble(
+            self.name,
+            &self.fields,
+            &layout,
+            &mut rows.data,
+            columns.len(),
             time,
-            sample_rate_hz: report.sample_rate_hz,
-            time_report: report,
-        })
+            report,
+        ))
+    }
+}
+
+/// The table of the first `n_requests` requests of `layout`, their values taken from the
+/// slots `data` (shared by every tabular reader: CSV and the columnar formats).
+pub(crate) fn assemble(
+    source: String,
+    fields: &[HeaderField],
+    layout: &header::Layout,
+    data: &mut [Vec<f64>],
+    n_requests: usize,
+    time: TimeAxis,
+    report: TimeReport,
+) -> Table {
+    let mut used = vec![false; data.len()];
+    let mut out_columns = Vec::with_capacity(n_requests);
+    for (i, r) in layout.resolved.iter().take(n_requests).enumerate() {
+        let slot = layout.slot_of_request[i];
+        let values = if used[slot] || layout.slot_of_request[i + 1..n_requests].contains(&slot) {
+            data[slot].clone()
+        } else {
+            std::mem::take(&mut data[slot])
+        };
+        used[slot] = true;
+        let field = &fields[r.field];
+        out_columns.push(Column {
+            name: field.name.clone(),
+            header: field.header.clone(),
+            unit: r.unit,
+            quantity: r.quantity,
+            values,
+        });
+    }
+    Table {
+        source,
+        columns: out_columns,
+        time,
+        sample_rate_hz: report.sample_rate_hz,
+        time_report: report,
     }
 }
 

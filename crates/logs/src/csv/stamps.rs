@@ -22,8 +22,48 @@ pub(super) fn time_base(
     time_request: Option<&ColumnRequest>,
 ) -> Result<(TimeAxis, TimeReport), InputError> {
     let Rows { data, rows, lines } = rows;
-    let rows = *rows;
-    let line_of_row = |row: usize| lines.line_of_row(row);
+    let lines: &LineMap = lines;
+    let places = RowPlaces {
+        line_of_row: &|row| lines.line_of_row(row),
+        cell: &|row, field, header| Location::cell(name, lines.line_of_row(row), field + 1, header),
+    };
+    time_base_of(
+        name,
+        options,
+        header_fields,
+        layout,
+        data,
+        *rows,
+        &places,
+        n_columns,
+        time_request,
+    )
+}
+
+/// Where a row of a table is, for the time checks: the number its time report counts it by
+/// (a CSV line, a columnar file's row) and the location of one of its cells in messages.
+pub(crate) struct RowPlaces<'a> {
+    /// The 1-based number of row `row` (0-based, as read).
+    pub(crate) line_of_row: &'a dyn Fn(usize) -> u64,
+    /// The cell of row `row` in field `field` (0-based) headed `header`.
+    pub(crate) cell: &'a dyn Fn(usize, usize, &str) -> Location,
+}
+
+/// [`time_base`] for columns already decoded into the layout's slots (`data`, `rows` long),
+/// rows placed by `places`: the one time check of every tabular reader.
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn time_base_of(
+    name: &str,
+    options: &ReadOptions,
+    header_fields: &[HeaderField],
+    layout: &Layout,
+    data: &mut [Vec<f64>],
+    rows: usize,
+    places: &RowPlaces<'_>,
+    n_columns: usize,
+    time_request: Option<&ColumnRequest>,
+) -> Result<(TimeAxis, TimeReport), InputError> {
+    let line_of_row = places.line_of_row;
     if let Some(time_request) = time_request {
         let time_slot = *layout
             .slot_of_request
@@ -53,18 +93,12 @@ pub(super) fn time_base(
             &mut others,
             options.rate_hz,
             &options.time_policy,
-            &line_of_row,
+            line_of_row,
         );
         let (times, mut report) = result.map_err(|defect| {
             let tolerance_percent = 100.0 * options.time_policy.rate_tolerance;
-            time_error(
-                name,
-                lines,
-                r.field,
-                &time_header,
-                tolerance_percent,
-                defect,
-            )
+            let at = |row: usize| (places.cell)(row, r.field, &time_header);
+            time_defect_error(name, &at, tolerance_percent, defect)
         })?;
         for (slot, values) in slots_in_order.into_iter().zip(others) {
             data[slot] = values;
@@ -89,18 +123,6 @@ pub(super) fn time_base(
             report,
         ))
     }
-}
-
-fn time_error(
-    name: &str,
-    lines: &LineMap,
-    field: usize,
-    header: &str,
-    tolerance_percent: f64,
-    defect: TimeDefect,
-) -> InputError {
-    let at = |row: usize| Location::cell(name, lines.line_of_row(row), field + 1, header);
-    time_defect_error(name, &at, tolerance_percent, defect)
 }
 
 /// The error for a time defect that the policy refuses; `at` places a row (0-based, as read)

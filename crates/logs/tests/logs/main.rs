@@ -7,6 +7,8 @@
 //!   The tests print a skip notice when the shared data are absent.
 //! - Small logs the tests write themselves (multi-instance and nested ULog topics, several
 //!   blackbox logs in one file).
+//! - Parquet, Arrow IPC and .npy files written by pyarrow and numpy
+//!   (`reference/columnar/make_columnar.py`), values equal to what the script wrote.
 //! - Truncated and corrupted copies, made in temporary folders: a clear error naming the file
 //!   and the byte offset, or counted skips; never a panic, never a wrong value.
 
@@ -16,6 +18,8 @@ use gyroaid_logs::{Error, Format, Request, Scaling, Table, Unit};
 
 mod blackbox_exports;
 mod blackbox_written;
+#[cfg(feature = "columnar")]
+mod columnar;
 mod damaged;
 mod detect;
 mod ulog_exports;
