@@ -41,11 +41,11 @@ use gyroaid_core::units::RAD_PER_DEG;
 use super::Context;
 use crate::export::results::FilterResult;
 use crate::export::{csv, html, text};
+use crate::io::columnar_out::TableFormat;
 use crate::io::exit::UsageError;
 use crate::io::log::{
     PlatformLogArgs, accel_requests, gyro_requests, read_platform_log, read_static_log,
 };
-use crate::io::columnar_out::TableFormat;
 use crate::io::output::{Outputs, is_stdout};
 use crate::io::platform::{load_platform, platform_at_rate};
 use crate::io::{ColumnRequest, Input, Quantity};

@@ -17,8 +17,8 @@ use gyroaid_core::units::RAD_PER_DEG;
 use super::Context;
 use crate::export::csv;
 use crate::export::results::SimulateResult;
-use crate::io::exit::UsageError;
 use crate::io::columnar_out::TableFormat;
+use crate::io::exit::UsageError;
 use crate::io::output::{Outputs, is_gzip, is_stdout};
 use crate::io::platform::load_platform;
 

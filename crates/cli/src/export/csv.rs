@@ -518,7 +518,10 @@ fn deg(v: f64) -> f64 {
 /// `gyroaid simulate`'s log: every column of the simulation, in the unit its header names.
 /// [`simulated_log`]'s columns written to a table sink (a columnar `--out`), in blocks; the
 /// values are handed over in SI and written in each column's unit.
-pub fn simulated_log_table(sink: &mut dyn TableSink, output: &SimOutput) -> Result<(), OutputError> {
+pub fn simulated_log_table(
+    sink: &mut dyn TableSink,
+    output: &SimOutput,
+) -> Result<(), OutputError> {
     let columns = output.columns();
     let times: Vec<f64> = (0..output.len()).map(|k| output.time_s(k)).collect();
     let mut table = Vec::with_capacity(columns.len());

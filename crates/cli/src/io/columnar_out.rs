@@ -65,7 +65,10 @@ pub const BLOCK_ROWS: usize = 64 * 1024;
 
 /// Writes whole columns to `sink` in blocks of [`BLOCK_ROWS`] rows (at least one block, so
 /// that an empty table still has its columns).
-pub fn write_in_blocks(sink: &mut dyn TableSink, columns: &[CsvColumn<'_>]) -> Result<(), OutputError> {
+pub fn write_in_blocks(
+    sink: &mut dyn TableSink,
+    columns: &[CsvColumn<'_>],
+) -> Result<(), OutputError> {
     super::csv_out::check_columns(columns)?;
     let rows = columns.first().map_or(0, |c| c.values_si.len());
     let mut start = 0;
@@ -100,11 +103,9 @@ pub fn sink<'w>(
     out: &'w mut dyn super::atomic::WriteSeek,
 ) -> Box<dyn TableSink + 'w> {
     match format {
-        TableFormat::Parquet | TableFormat::ArrowFile => Box::new(arrow_sink::ArrowSink::new(
-            format,
-            path.to_path_buf(),
-            out,
-        )),
+        TableFormat::Parquet | TableFormat::ArrowFile => {
+            Box::new(arrow_sink::ArrowSink::new(format, path.to_path_buf(), out))
+        }
         TableFormat::Npy => Box::new(npy_sink::NpySink::new(path.to_path_buf(), out)),
     }
 }
@@ -176,10 +177,11 @@ mod arrow_sink {
                 TableFormat::Parquet => {
                     let props = WriterProperties::builder()
                         .set_compression(Compression::SNAPPY)
-                        .set_max_row_group_size(ROW_GROUP_ROWS)
+                        .set_max_row_group_row_count(Some(ROW_GROUP_ROWS))
                         .build();
                     Writer::Parquet(
-                        ArrowWriter::try_new(out, schema.clone(), Some(props)).map_err(|e| bad(&e))?,
+                        ArrowWriter::try_new(out, schema.clone(), Some(props))
+                            .map_err(|e| bad(&e))?,
                     )
                 }
                 _ => {
@@ -192,7 +194,10 @@ mod arrow_sink {
                     )
                 }
             });
-            let names = columns.iter().map(|c| (c.name.to_string(), c.unit)).collect();
+            let names = columns
+                .iter()
+                .map(|c| (c.name.to_string(), c.unit))
+                .collect();
             self.schema = Some((schema, names));
             Ok(())
         }
@@ -254,7 +259,7 @@ mod arrow_sink {
 
 #[cfg(feature = "columnar")]
 mod npy_sink {
-    use std::io::{Seek, SeekFrom, Write};
+    use std::io::SeekFrom;
     use std::path::{Path, PathBuf};
 
     use super::{CsvColumn, OutputError, TableSink, write_error};
@@ -290,7 +295,10 @@ mod npy_sink {
             let (header, count_at) = header(columns);
             self.out.write_all(&header).map_err(io_error(&self.path))?;
             self.started = Some((
-                columns.iter().map(|c| (c.name.to_string(), c.unit)).collect(),
+                columns
+                    .iter()
+                    .map(|c| (c.name.to_string(), c.unit))
+                    .collect(),
                 count_at,
             ));
             Ok(())
@@ -408,9 +416,18 @@ mod tests {
 
     #[test]
     fn formats_follow_the_extension() {
-        assert_eq!(TableFormat::of(Path::new("a/b.PARQUET")), Some(TableFormat::Parquet));
-        assert_eq!(TableFormat::of(Path::new("b.feather")), Some(TableFormat::ArrowFile));
-        assert_eq!(TableFormat::of(Path::new("b.arrow")), Some(TableFormat::ArrowFile));
+        assert_eq!(
+            TableFormat::of(Path::new("a/b.PARQUET")),
+            Some(TableFormat::Parquet)
+        );
+        assert_eq!(
+            TableFormat::of(Path::new("b.feather")),
+            Some(TableFormat::ArrowFile)
+        );
+        assert_eq!(
+            TableFormat::of(Path::new("b.arrow")),
+            Some(TableFormat::ArrowFile)
+        );
         assert_eq!(TableFormat::of(Path::new("b.npy")), Some(TableFormat::Npy));
         assert_eq!(TableFormat::of(Path::new("b.csv")), None);
         assert_eq!(TableFormat::of(Path::new("b.parquet.gz")), None);
@@ -430,7 +447,9 @@ mod tests {
         assert_eq!(*header.last().unwrap(), b'\n');
         let text = std::str::from_utf8(&header[10..]).unwrap();
         assert!(
-            text.starts_with("{'descr': [('t[s]', '<f8'), ('it\\'s', '<f8')], 'fortran_order': False, 'shape': ("),
+            text.starts_with(
+                "{'descr': [('t[s]', '<f8'), ('it\\'s', '<f8')], 'fortran_order': False, 'shape': ("
+            ),
             "{text}"
         );
         let mut file = std::io::Cursor::new(Vec::new());
@@ -441,7 +460,10 @@ mod tests {
             sink.finish().unwrap();
         }
         let bytes = file.into_inner();
-        assert_eq!(&bytes[..header.len()][..count_at as usize], &header[..count_at as usize]);
+        assert_eq!(
+            &bytes[..header.len()][..count_at as usize],
+            &header[..count_at as usize]
+        );
         let count = std::str::from_utf8(&bytes[count_at as usize..count_at as usize + 20]).unwrap();
         assert_eq!(count.trim(), "4");
         assert_eq!(bytes.len(), header.len() + 4 * 2 * 8);

@@ -30,7 +30,11 @@ fn read_any(path: &Path, headers: &[String]) -> Table {
     let requests: Vec<ColumnRequest> = headers
         .iter()
         .filter(|h| *h != "t[s]")
-        .map(|h| ColumnRequest::parse(h, Quantity::Any).unwrap().allow_non_finite())
+        .map(|h| {
+            ColumnRequest::parse(h, Quantity::Any)
+                .unwrap()
+                .allow_non_finite()
+        })
         .collect();
     let options = ReadOptions::default();
     if path.extension().is_some_and(|e| e == "csv") {
@@ -44,7 +48,12 @@ fn read_any(path: &Path, headers: &[String]) -> Table {
 
 fn csv_headers(path: &Path) -> Vec<String> {
     let text = std::fs::read_to_string(path).unwrap();
-    text.lines().next().unwrap().split(',').map(str::to_string).collect()
+    text.lines()
+        .next()
+        .unwrap()
+        .split(',')
+        .map(str::to_string)
+        .collect()
 }
 
 fn assert_tables(a: &Table, b: &Table, ulps: u64, what: &str) {
@@ -55,7 +64,10 @@ fn assert_tables(a: &Table, b: &Table, ulps: u64, what: &str) {
             || (x - y).abs() <= ulps as f64 * f64::EPSILON * x.abs().max(y.abs())
     };
     let (ta, tb) = (a.times_s(), b.times_s());
-    assert!(ta.iter().zip(&tb).all(|(&x, &y)| close(x, y)) && ta.len() == tb.len(), "{what}: time");
+    assert!(
+        ta.iter().zip(&tb).all(|(&x, &y)| close(x, y)) && ta.len() == tb.len(),
+        "{what}: time"
+    );
     for (ca, cb) in a.columns.iter().zip(&b.columns) {
         assert_eq!(ca.header, cb.header, "{what}");
         assert_eq!(ca.values.len(), cb.values.len(), "{what}: {}", ca.header);
@@ -77,7 +89,10 @@ fn simulated() -> Logs {
         let out = p(&path, &format!("sim.{ext}"));
         run(&["simulate", "--duration", "3", "--seed", "18", "--out", &out]);
     }
-    Logs { _dir: dir, dir: path }
+    Logs {
+        _dir: dir,
+        dir: path,
+    }
 }
 
 #[test]
@@ -117,7 +132,14 @@ fn noise_of_a_columnar_log_equals_noise_of_its_csv() {
         .enumerate()
         .map(|(k, f)| {
             let out = p(dir, &format!("noise-{k}"));
-            let mut v = run(&["noise", &p(dir, f), "--columns", "gyro_x,gyro_y", "--out", &out]);
+            let mut v = run(&[
+                "noise",
+                &p(dir, f),
+                "--columns",
+                "gyro_x,gyro_y",
+                "--out",
+                &out,
+            ]);
             // Everything but the file names must agree.
             v.as_object_mut().unwrap().remove("log");
             strip_names(&mut v);
@@ -147,10 +169,17 @@ fn assert_json_close(a: &serde_json::Value, b: &serde_json::Value, what: &str) {
     match (a, b) {
         (Value::Number(x), Value::Number(y)) => {
             let (x, y) = (x.as_f64().unwrap(), y.as_f64().unwrap());
-            assert!((x - y).abs() <= 1e-12 * x.abs().max(y.abs()), "{what}: {x} vs {y}");
+            assert!(
+                (x - y).abs() <= 1e-12 * x.abs().max(y.abs()),
+                "{what}: {x} vs {y}"
+            );
         }
         (Value::Object(x), Value::Object(y)) => {
-            assert_eq!(x.keys().collect::<Vec<_>>(), y.keys().collect::<Vec<_>>(), "{what}");
+            assert_eq!(
+                x.keys().collect::<Vec<_>>(),
+                y.keys().collect::<Vec<_>>(),
+                "{what}"
+            );
             for (k, xv) in x {
                 assert_json_close(xv, &y[k], &format!("{what}.{k}"));
             }
@@ -176,7 +205,12 @@ fn cut_columnar_inputs_exit_2_and_leave_nothing() {
         std::fs::write(&cut, &bytes[..bytes.len() * 2 / 3]).unwrap();
         let out = cut_dir.path().join("out.parquet");
         let result = gyroaid()
-            .args(["filter", cut.to_str().unwrap(), "--out", out.to_str().unwrap()])
+            .args([
+                "filter",
+                cut.to_str().unwrap(),
+                "--out",
+                out.to_str().unwrap(),
+            ])
             .output()
             .unwrap();
         assert_eq!(result.status.code(), Some(2), "{f}");
@@ -195,7 +229,12 @@ fn cut_columnar_inputs_exit_2_and_leave_nothing() {
         let made = std::process::Command::new("mkfifo").arg(&fifo).status();
         if made.is_ok_and(|s| s.success()) {
             let result = gyroaid()
-                .args(["filter", &p(dir, "sim.csv"), "--out", fifo.to_str().unwrap()])
+                .args([
+                    "filter",
+                    &p(dir, "sim.csv"),
+                    "--out",
+                    fifo.to_str().unwrap(),
+                ])
                 .output()
                 .unwrap();
             assert_eq!(result.status.code(), Some(2));

@@ -5,9 +5,9 @@
 
 mod analysis; // `noise`, `response`, `delay` against closed forms and R avar
 mod array; // `calibrate`, `array-eval` and the example platform files on real arrays
+mod bad_input; // the bad-input corpus and usage errors through the binary
 #[cfg(feature = "columnar")]
 mod columnar; // issue 18: Parquet, Feather and .npy logs in and out, read back equal to the CSV
-mod bad_input; // the bad-input corpus and usage errors through the binary
 mod commands; // `simulate` → `filter` → `tune` → `reproduce` on the default platform
 mod docs; // the docs: every module named, nothing outside the repository, examples valid and run
 mod flight_logs; // issue 15: ULog and blackbox logs through the commands, against their CSV exports

@@ -36,11 +36,16 @@ pub(crate) struct ArrowSource {
     total_rows: usize,
 }
 
-fn damaged(name: &str, format: ColumnarFormat, where_: &str, e: impl std::fmt::Display) -> InputError {
+fn damaged(
+    name: &str,
+    format: ColumnarFormat,
+    where_: &str,
+    e: impl std::fmt::Display,
+) -> InputError {
     InputError::BadOption {
         at: Location::file(name),
         message: format!(
-            "cannot read this {} file{where_}: {e} (is it cut short or damaged?)",
+            "cannot read it as {}{where_}: {e} (is it cut short or damaged?)",
             format.name()
         ),
     }
@@ -63,7 +68,8 @@ impl ArrowSource {
         let bad = |e: &dyn std::fmt::Display| damaged(name, format, "", e);
         let (schema, row_group_starts, total_rows) = match format {
             ColumnarFormat::Parquet => {
-                let builder = ParquetRecordBatchReaderBuilder::try_new(file).map_err(|e| bad(&e))?;
+                let builder =
+                    ParquetRecordBatchReaderBuilder::try_new(file).map_err(|e| bad(&e))?;
                 let mut starts = Vec::new();
                 let mut total = 0usize;
                 for rg in builder.metadata().row_groups() {
@@ -127,8 +133,7 @@ impl ArrowSource {
             .map(|s| projection.binary_search(&s.field).expect("projected"))
             .collect();
         let file = open_file(name, &self.path)?;
-        let batches: Box<dyn Iterator<Item = Result<RecordBatch, ArrowError>>> = match self.format
-        {
+        let batches: Box<dyn Iterator<Item = Result<RecordBatch, ArrowError>>> = match self.format {
             ColumnarFormat::Parquet => {
                 let builder = ParquetRecordBatchReaderBuilder::try_new(file)
                     .map_err(|e| damaged(name, self.format, "", e))?;
@@ -159,7 +164,10 @@ impl ArrowSource {
                 Vec::new()
             },
         };
-        let mut data: Vec<Vec<f64>> = slots.iter().map(|_| Vec::with_capacity(self.total_rows)).collect();
+        let mut data: Vec<Vec<f64>> = slots
+            .iter()
+            .map(|_| Vec::with_capacity(self.total_rows))
+            .collect();
         let mut first_stamp: Vec<Option<i64>> = vec![None; slots.len()];
         let mut rows = 0usize;
         progress.start(
@@ -225,7 +233,11 @@ fn check_stream_end(name: &str, file: &File) -> Result<(), InputError> {
 /// abort the process. A buffer may declare at most what 16 bytes per row (the widest fixed-
 /// width value) or 255 bytes per compressed byte (LZ4's largest ratio) come to, whichever is
 /// more; only the metadata and 8 bytes per buffer are read.
-fn check_compressed_sizes(name: &str, file: &File, format: ColumnarFormat) -> Result<(), InputError> {
+fn check_compressed_sizes(
+    name: &str,
+    file: &File,
+    format: ColumnarFormat,
+) -> Result<(), InputError> {
     use std::io::{Read, Seek, SeekFrom};
     let mut f = file;
     let bad = |what: String| damaged(name, format, "", what);
@@ -249,9 +261,15 @@ fn check_compressed_sizes(name: &str, file: &File, format: ColumnarFormat) -> Re
         let cut = || bad(format!("message {batch} at byte {at} is cut short"));
         let prefix = read_at(at, 8).ok_or_else(cut)?;
         let (len, start) = if prefix[..4] == [0xff; 4] {
-            (i32::from_le_bytes(prefix[4..8].try_into().expect("4 bytes")), at + 8)
+            (
+                i32::from_le_bytes(prefix[4..8].try_into().expect("4 bytes")),
+                at + 8,
+            )
         } else {
-            (i32::from_le_bytes(prefix[..4].try_into().expect("4 bytes")), at + 4)
+            (
+                i32::from_le_bytes(prefix[..4].try_into().expect("4 bytes")),
+                at + 4,
+            )
         };
         if len == 0 {
             return Ok(None);
@@ -279,6 +297,10 @@ fn check_compressed_sizes(name: &str, file: &File, format: ColumnarFormat) -> Re
                 }
                 let head = read_at(body + offset, 8).ok_or_else(cut)?;
                 let declared = i64::from_le_bytes(head.try_into().expect("8 bytes"));
+                if declared == -1 {
+                    // Stored uncompressed.
+                    continue;
+                }
                 let limit = rows.saturating_mul(16).max(length.saturating_mul(255)) + 64;
                 if declared < -1 || declared as u64 > limit {
                     return Err(bad(format!(
@@ -297,9 +319,13 @@ fn check_compressed_sizes(name: &str, file: &File, format: ColumnarFormat) -> Re
             .then(|| read_at(size - 10 - footer_len, footer_len as usize))
             .flatten()
             .ok_or_else(|| bad("the footer is cut short".into()))?;
-        let footer = arrow_ipc::root_as_footer(&footer).map_err(|e| bad(format!("the footer: {e}")))?;
+        let footer =
+            arrow_ipc::root_as_footer(&footer).map_err(|e| bad(format!("the footer: {e}")))?;
         let mut offsets: Vec<i64> = Vec::new();
-        for blocks in [footer.dictionaries(), footer.recordBatches()].into_iter().flatten() {
+        for blocks in [footer.dictionaries(), footer.recordBatches()]
+            .into_iter()
+            .flatten()
+        {
             offsets.extend(blocks.iter().map(|b| b.offset()));
         }
         for (k, offset) in offsets.into_iter().enumerate() {
@@ -424,9 +450,7 @@ fn append_f64(out: &mut Vec<f64>, array: &dyn Array, first: &mut Option<i64>) {
         DataType::Duration(unit) => {
             let unit = *unit;
             match unit {
-                TimeUnit::Second => {
-                    extend::<DurationSecondType>(out, array, |v| seconds(v, unit))
-                }
+                TimeUnit::Second => extend::<DurationSecondType>(out, array, |v| seconds(v, unit)),
                 TimeUnit::Millisecond => {
                     extend::<DurationMillisecondType>(out, array, |v| seconds(v, unit))
                 }

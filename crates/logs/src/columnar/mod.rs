@@ -201,7 +201,9 @@ impl ColumnarReader {
                 (Source::Npy(s), raw)
             }
             _ => {
-                let s = guarded(&name, format, || arrow::ArrowSource::open(&name, path, format))?;
+                let s = guarded(&name, format, || {
+                    arrow::ArrowSource::open(&name, path, format)
+                })?;
                 let raw = s.fields();
                 (Source::Arrow(s), raw)
             }
@@ -395,7 +397,7 @@ pub(crate) fn guarded<T>(
         Err(InputError::BadOption {
             at: Location::file(name),
             message: format!(
-                "cannot read this {} file: {why} (is it damaged?)",
+                "cannot read it as {}: {why} (is it damaged?)",
                 format.name()
             ),
         })
@@ -403,7 +405,12 @@ pub(crate) fn guarded<T>(
 }
 
 /// The error for a null in a column that allows no missing values.
-pub(crate) fn null_error(name: &str, groups: &RowGroups, row: usize, c: &SlotColumn<'_>) -> InputError {
+pub(crate) fn null_error(
+    name: &str,
+    groups: &RowGroups,
+    row: usize,
+    c: &SlotColumn<'_>,
+) -> InputError {
     InputError::NonFinite {
         at: Location {
             file: format!("{name}, {}", groups.place(row)),

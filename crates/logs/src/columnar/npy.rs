@@ -73,12 +73,19 @@ impl NpySource {
             _ => {
                 return Err(bad(
                     name,
-                    format!("a .npy file of format version {major}.{minor}, which this reader does not know (it reads 1.0, 2.0 and 3.0)"),
+                    format!(
+                        "a .npy file of format version {major}.{minor}, which this reader does not know (it reads 1.0, 2.0 and 3.0)"
+                    ),
                 ));
             }
         };
         let mut len = [0u8; 4];
-        read_exact_or(name, &mut reader, &mut len[..len_bytes], "the .npy header length")?;
+        read_exact_or(
+            name,
+            &mut reader,
+            &mut len[..len_bytes],
+            "the .npy header length",
+        )?;
         let header_len = u32::from_le_bytes(len) as usize;
         if header_len > MAX_HEADER_BYTES {
             return Err(bad(
@@ -109,7 +116,12 @@ impl NpySource {
                     _ => Err(bad(name, format!("a .npy shape of non-integers: {text:?}"))),
                 })
                 .collect::<Result<_, _>>()?,
-            _ => return Err(bad(name, format!("a .npy shape that is no tuple: {text:?}"))),
+            _ => {
+                return Err(bad(
+                    name,
+                    format!("a .npy shape that is no tuple: {text:?}"),
+                ));
+            }
         };
         let (fields, record_bytes, rows) = match (descr, shape.as_slice()) {
             (Value::Str(d), [rows]) => {
@@ -143,7 +155,10 @@ impl NpySource {
             (Value::List(_), dims) => {
                 return Err(bad(
                     name,
-                    format!("a structured .npy array of {} dimensions; the reader takes a 1-D array of records", dims.len()),
+                    format!(
+                        "a structured .npy array of {} dimensions; the reader takes a 1-D array of records",
+                        dims.len()
+                    ),
                 ));
             }
             (_, dims) => {
@@ -209,7 +224,10 @@ impl NpySource {
             at: Location::file(name),
             cause,
         };
-        let mut data: Vec<Vec<f64>> = slots.iter().map(|_| Vec::with_capacity(self.rows)).collect();
+        let mut data: Vec<Vec<f64>> = slots
+            .iter()
+            .map(|_| Vec::with_capacity(self.rows))
+            .collect();
         progress.start(self.rows as u64, &format!("reading {name}"));
         if self.fortran {
             let item = self.record_bytes / self.fields.len().max(1);
@@ -224,7 +242,11 @@ impl NpySource {
                 while done < self.rows {
                     let n = (self.rows - done).min(BLOCK_ROWS);
                     read_exact_or(name, &mut reader, &mut buf[..n * item], "the data")?;
-                    data[k].extend(buf[..n * item].chunks_exact(item).map(|b| decode(scalar, b)));
+                    data[k].extend(
+                        buf[..n * item]
+                            .chunks_exact(item)
+                            .map(|b| decode(scalar, b)),
+                    );
                     done += n;
                 }
             }
@@ -327,17 +349,27 @@ fn record_fields(name: &str, items: &[Value]) -> Result<(Vec<NpyField>, usize), 
     let mut offset = 0usize;
     for item in items {
         let Value::Tuple(parts) = item else {
-            return Err(bad(name, format!("a structured dtype entry that is no tuple: {item:?}")));
+            return Err(bad(
+                name,
+                format!("a structured dtype entry that is no tuple: {item:?}"),
+            ));
         };
         let (field_name, ty) = match parts.as_slice() {
             [Value::Str(n), Value::Str(t)] => (n.clone(), t.clone()),
             [Value::Str(n), _, ..] => {
                 return Err(bad(
                     name,
-                    format!("the field {n:?} of the structured dtype is a sub-array or nested record; give each value its own field"),
+                    format!(
+                        "the field {n:?} of the structured dtype is a sub-array or nested record; give each value its own field"
+                    ),
                 ));
             }
-            _ => return Err(bad(name, format!("a structured dtype entry gyroaid cannot read: {item:?}"))),
+            _ => {
+                return Err(bad(
+                    name,
+                    format!("a structured dtype entry gyroaid cannot read: {item:?}"),
+                ));
+            }
         };
         let (scalar, label) = scalar(&ty);
         let size = match scalar {
@@ -461,7 +493,11 @@ impl<'a> Parser<'a> {
     }
 
     /// Items up to `close`, separated by commas, a trailing comma allowed.
-    fn items(&mut self, close: u8, mut item: impl FnMut(&mut Self) -> Result<(), String>) -> Result<(), String> {
+    fn items(
+        &mut self,
+        close: u8,
+        mut item: impl FnMut(&mut Self) -> Result<(), String>,
+    ) -> Result<(), String> {
         loop {
             if self.peek() == Some(close) {
                 self.i += 1;
@@ -471,7 +507,12 @@ impl<'a> Parser<'a> {
             match self.peek() {
                 Some(b',') => self.i += 1,
                 Some(c) if c == close => {}
-                _ => return Err(format!("expected ',' or {:?} at byte {}", close as char, self.i)),
+                _ => {
+                    return Err(format!(
+                        "expected ',' or {:?} at byte {}",
+                        close as char, self.i
+                    ));
+                }
             }
         }
     }
@@ -556,11 +597,16 @@ mod tests {
 
     #[test]
     fn headers_parse_as_numpy_writes_them() {
-        let v = Parser::new("{'descr': [('t[s]', '<f8'), ('g', '>f4')], 'fortran_order': False, 'shape': (10,), }")
-            .value()
-            .unwrap();
+        let v = Parser::new(
+            "{'descr': [('t[s]', '<f8'), ('g', '>f4')], 'fortran_order': False, 'shape': (10,), }",
+        )
+        .value()
+        .unwrap();
         let Value::Dict(entries) = v else { panic!() };
-        assert_eq!(entries[2], ("shape".into(), Value::Tuple(vec![Value::Int(10)])));
+        assert_eq!(
+            entries[2],
+            ("shape".into(), Value::Tuple(vec![Value::Int(10)]))
+        );
         assert_eq!(entries[1].1, Value::Bool(false));
         assert!(Parser::new("{'descr': '<f8'").value().is_err());
     }
