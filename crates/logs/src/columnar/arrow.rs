@@ -343,7 +343,6 @@ fn check_compressed_sizes(
             k += 1;
         }
     }
-    drop(read_at);
     f.seek(SeekFrom::Start(0)).map_err(io)?;
     Ok(())
 }
