@@ -6,6 +6,8 @@
 mod analysis; // `noise`, `response`, `delay` against closed forms and R avar
 mod array; // `calibrate`, `array-eval` and the example platform files on real arrays
 mod bad_input; // the bad-input corpus and usage errors through the binary
+#[cfg(feature = "columnar")]
+mod columnar; // issue 18: Parquet, Feather and .npy logs in and out, read back equal to the CSV
 mod commands; // `simulate` → `filter` → `tune` → `reproduce` on the default platform
 mod docs; // the docs: every module named, nothing outside the repository, examples valid and run
 mod fleet; // issue 18 item 4: several logs, folders and globs; the summary against the single runs

@@ -43,12 +43,12 @@
 //! [`MAX_LINE_BYTES`] and [`MAX_BLOCK_LINES`].
 
 mod error;
-mod header;
+pub(crate) mod header;
 mod number;
 mod options;
 mod parse;
 mod scan;
-mod stamps;
+pub(crate) mod stamps;
 pub mod stream;
 pub mod time;
 pub mod units;
@@ -362,6 +362,45 @@ fn collect<R: Read + Send>(mut blocks: TableBlocks<'_, R>) -> Result<Table, Inpu
         sample_rate_hz: report.sample_rate_hz,
         time_report: report,
     })
+}
+
+/// The table of the first `n_requests` requests of `layout`, their values taken from the
+/// slots `data` (shared by every tabular reader: CSV and the columnar formats).
+pub(crate) fn assemble(
+    source: String,
+    fields: &[HeaderField],
+    layout: &header::Layout,
+    data: &mut [Vec<f64>],
+    n_requests: usize,
+    time: TimeAxis,
+    report: TimeReport,
+) -> Table {
+    let mut used = vec![false; data.len()];
+    let mut out_columns = Vec::with_capacity(n_requests);
+    for (i, r) in layout.resolved.iter().take(n_requests).enumerate() {
+        let slot = layout.slot_of_request[i];
+        let values = if used[slot] || layout.slot_of_request[i + 1..n_requests].contains(&slot) {
+            data[slot].clone()
+        } else {
+            std::mem::take(&mut data[slot])
+        };
+        used[slot] = true;
+        let field = &fields[r.field];
+        out_columns.push(Column {
+            name: field.name.clone(),
+            header: field.header.clone(),
+            unit: r.unit,
+            quantity: r.quantity,
+            values,
+        });
+    }
+    Table {
+        source,
+        columns: out_columns,
+        time,
+        sample_rate_hz: report.sample_rate_hz,
+        time_report: report,
+    }
 }
 
 fn validate_options(name: &str, options: &ReadOptions) -> Result<(), InputError> {

@@ -2,7 +2,7 @@
 //! into messages naming the line.
 
 use super::header::{HeaderField, Layout};
-use super::options::{ColumnRequest, ReadOptions};
+use super::options::{ColumnRequest, ReadOptions, TimeAxis};
 use super::scan::LineMap;
 use super::units::UnitSuffix;
 use crate::csv::error::{InputError, Location};
@@ -70,6 +70,20 @@ impl TimeColumn {
         lines: &LineMap,
         eof: bool,
     ) -> Result<Option<Vec<f64>>, InputError> {
+        let (field, header, tolerance) = (self.field, self.header.clone(), self.tolerance_percent);
+        let place = |r: Refused| time_error(name, r, field, &header, tolerance);
+        self.step_placed(name, data, lines, eof, &place)
+    }
+
+    /// [`TimeColumn::step`] with the refused defects turned into messages by `place`.
+    fn step_placed(
+        &mut self,
+        name: &str,
+        data: &mut [Vec<f64>],
+        lines: &LineMap,
+        eof: bool,
+        place: &dyn Fn(Refused) -> InputError,
+    ) -> Result<Option<Vec<f64>>, InputError> {
         let mut times = if self.shared {
             data[self.slot].clone()
         } else {
@@ -86,7 +100,7 @@ impl TimeColumn {
         let start = self.check.report().rows_read;
         let line = |row: usize| lines.line_of_row(row - start);
         let checked = self.check.check_rows(&times, &others, self.checked, &line);
-        checked.map_err(|r| self.error(name, r))?;
+        checked.map_err(place)?;
         self.checked = times.len();
         let mut ready = true;
         if !self.check.has_nominal() {
@@ -94,7 +108,7 @@ impl TimeColumn {
                 ready = false;
             } else {
                 let fixed = self.check.fix_nominal(&times);
-                fixed.map_err(|r| self.error(name, r))?;
+                fixed.map_err(place)?;
             }
         }
         if ready {
@@ -121,25 +135,81 @@ impl TimeColumn {
 
     /// The report of the whole log, or the defect the policy refuses.
     pub(super) fn finish(self, name: &str) -> Result<TimeReport, InputError> {
-        let (tolerance_percent, field, header) =
-            (self.tolerance_percent, self.field, self.header.clone());
-        let mut report = self
-            .check
-            .finish()
-            .map_err(|r| time_error(name, r, field, &header, tolerance_percent))?;
-        report.source = header;
-        Ok(report)
+        let (field, header, tolerance) = (self.field, self.header.clone(), self.tolerance_percent);
+        self.finish_placed(&|r| time_error(name, r, field, &header, tolerance))
     }
 
-    fn error(&self, name: &str, refused: Refused) -> InputError {
-        time_error(
-            name,
-            refused,
-            self.field,
-            &self.header,
-            self.tolerance_percent,
-        )
+    /// [`TimeColumn::finish`] with the refused defect turned into a message by `place`.
+    fn finish_placed(
+        self,
+        place: &dyn Fn(Refused) -> InputError,
+    ) -> Result<TimeReport, InputError> {
+        let mut report = self.check.finish().map_err(place)?;
+        report.source = self.header;
+        Ok(report)
     }
+}
+
+/// Where a row of a table that is not a CSV (a columnar file) is, for the time checks: the
+/// location of one of its cells in messages.
+pub(crate) struct RowPlaces<'a> {
+    /// The cell of row `row` (0-based, as read) in field `field` (0-based) headed `header`.
+    pub(crate) cell: &'a dyn Fn(usize, usize, &str) -> Location,
+}
+
+/// The time base of a table already decoded into the layout's slots (`data`, `rows` long;
+/// a columnar file): the same checks and repairs as a CSV's, run over the one buffer, the
+/// rows numbered 1, 2, ... in the report and placed by `places` in messages. Without a time
+/// request, uniform samples at the stated rate.
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn time_base_of(
+    name: &str,
+    options: &ReadOptions,
+    header_fields: &[HeaderField],
+    layout: &Layout,
+    data: &mut [Vec<f64>],
+    rows: usize,
+    places: &RowPlaces<'_>,
+    n_columns: usize,
+    time_request: Option<&ColumnRequest>,
+) -> Result<(TimeAxis, TimeReport), InputError> {
+    let Some(time_request) = time_request else {
+        let rate_hz = options.rate_hz.expect("a read without a time column states its rate");
+        let report = TimeReport {
+            source: "rate".to_string(),
+            sample_rate_hz: rate_hz,
+            nominal_dt_s: 1.0 / rate_hz,
+            rows_read: rows,
+            rows_out: rows,
+            ..TimeReport::default()
+        };
+        let time = TimeAxis::Uniform {
+            rate_hz,
+            samples: rows,
+        };
+        return Ok((time, report));
+    };
+    let mut column = TimeColumn::new(options, header_fields, layout, n_columns, time_request);
+    let (field, header, tolerance) = (
+        column.field,
+        column.header.clone(),
+        column.tolerance_percent,
+    );
+    // No header line and no skipped lines: row `i` is "line" `i + 1`.
+    let lines = LineMap {
+        base: 0,
+        skips: Vec::new(),
+    };
+    let place = |r: Refused| {
+        let row = r.line.saturating_sub(1) as usize;
+        let at = |_row: usize| (places.cell)(row, field, &header);
+        time_defect_error(name, &at, tolerance, r.defect)
+    };
+    let times = column
+        .step_placed(name, data, &lines, true, &place)?
+        .expect("the last buffer is always checked");
+    let report = column.finish_placed(&place)?;
+    Ok((TimeAxis::Stamps(times), report))
 }
 
 fn time_error(
