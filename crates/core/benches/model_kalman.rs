@@ -1,12 +1,17 @@
 //! Throughput of the model filter, one axis on one core: the default platform's 4-state filter
-//! (gyro and angular acceleration, 24 multiply-adds per sample) and the gyro-only 3-state
-//! filter (12), in f32 and f64, and the paper's one-state steady filter sample by sample as
-//! the machine's reference. Target (issue 13): ≥ 5e7 samples/s in f32.
+//! (gyro and angular acceleration; 24 multiply-adds per sample stepped one by one, 18 through
+//! the look-ahead block of `process`) and the gyro-only 3-state filter (12; 9), in f32 and
+//! f64, the 4-state filter sample by sample, and as the machine's yardsticks the paper's
+//! one-state steady filter sample by sample and a plain f32 biquad (2nd-order Butterworth,
+//! one section). Target (issue 13): ≥ 5e7 samples/s in f32. On a shared machine compare the
+//! ratios to the yardsticks of the same run.
 //!
 //! Run: `cargo bench -p gyroaid-core --bench model_kalman`.
 #![allow(missing_docs)] // criterion_group! generates undocumented items
 
 use criterion::{BenchmarkId, Criterion, Throughput, black_box, criterion_group, criterion_main};
+use gyroaid_core::biquad::SosState;
+use gyroaid_core::butterworth;
 use gyroaid_core::kalman::{RateKalmanConfig, SteadyRateState, SteadyStateRate};
 use gyroaid_core::model_kalman::{DiscreteModel, ModelKalman};
 use serde_json::Value;
@@ -91,6 +96,18 @@ fn bench(c: &mut Criterion) {
         let mut s = kf64.state_zero();
         b.iter(|| kf64.process(&mut s, [black_box(&gyro), black_box(&accel)], &mut out))
     });
+    g.bench_function(BenchmarkId::new("4_states_sample_by_sample", "f32"), |b| {
+        let mut s = kf32.state_zero();
+        b.iter(|| {
+            for ((o, &z), &a) in out32
+                .iter_mut()
+                .zip(black_box(&gyro32))
+                .zip(black_box(&accel32))
+            {
+                *o = kf32.step(&mut s, [z, a]);
+            }
+        })
+    });
     let three = golden_model::<3, 1>("default platform x, gyro only, 3 states");
     let g32 = ModelKalman::<f32, 3, 1>::new(&three).unwrap();
     g.bench_function(BenchmarkId::new("3_states_gyro_only", "f32"), |b| {
@@ -113,6 +130,11 @@ fn bench(c: &mut Criterion) {
                 *o = paper.step(&mut s, z, a);
             }
         })
+    });
+    let bw32 = butterworth::lowpass::<f32>(2, 50.0, 800.0).unwrap();
+    g.bench_function(BenchmarkId::new("biquad_butterworth2", "f32"), |b| {
+        let mut s = SosState::new();
+        b.iter(|| bw32.process_slice(&mut s, black_box(&gyro32), &mut out32))
     });
     g.finish();
 }

@@ -39,6 +39,11 @@
 //! the gyro-only `N = 3`, `M = 1`), no branches on the data beyond the check for missing
 //! samples, and a loop-carried path of one multiply and `⌈log₂ N⌉ + 1` adds.
 //!
+//! On a block ([`ModelKalman::process`], [`RateFilter::step_slice`]) the same recursion runs
+//! [`LOOKAHEAD`] samples at a time ([`ahead`]): 18 multiply-adds per sample for `N = 4`,
+//! `M = 2` (9 for `N = 3`, `M = 1`), one finiteness test per block, and the loop-carried path
+//! paid once per block. It equals sample-by-sample stepping to the rounding of `T`.
+//!
 //! # Missing samples
 //!
 //! A non-finite measurement (NaN, ±∞) is missing. With every measurement missing the filter
@@ -53,6 +58,7 @@
 //! `F_j(z) = e₀ᵀ (I − A z⁻¹)⁻¹ K e_j` ([`ModelKalman::path_response`], computed in `f64` with
 //! the continuous phase of [`crate::response`], see [`lti`]).
 
+pub mod ahead;
 pub mod dare;
 pub mod dense;
 pub mod lti;
@@ -66,6 +72,7 @@ use crate::filter::{RateFilter, SampleCounts};
 use crate::real::Real;
 use crate::response::Response;
 
+pub use ahead::{LOOKAHEAD, Lookahead};
 use dense::gauss_jordan;
 use lti::Factored;
 
@@ -170,6 +177,7 @@ pub struct ModelKalman<T, const N: usize, const M: usize> {
     h: [[T; N]; M],
     single_gain: [[T; N]; M],
     dc: [[T; M]; N],
+    ahead: Lookahead<T, N, M>,
     model: DiscreteModel<N, M>,
     steady: SteadyState<N, M>,
     den: Factored<N>,
@@ -265,6 +273,7 @@ impl<T: Real, const N: usize, const M: usize> ModelKalman<T, N, M> {
             h: cast("h", &model.h)?,
             single_gain: cast("r", &steady.single_channel_gain)?,
             dc: cast("phi", &dc)?,
+            ahead: Lookahead::new(&steady.closed_loop, &steady.gain)?,
             model: *model,
             steady,
             den,
@@ -380,14 +389,38 @@ impl<T: Real, const N: usize, const M: usize> ModelKalman<T, N, M> {
     }
 
     /// Runs a block: `out[i]` from `inputs[j][i]`, over the shortest length.
+    ///
+    /// Runs of [`LOOKAHEAD`] samples with every measurement finite go through the look-ahead
+    /// recursion ([`Lookahead`]): the same linear map as [`step`](Self::step) taken
+    /// [`LOOKAHEAD`] samples at a time, equal to it to the rounding of `T` (the products are
+    /// regrouped). A run with a missing sample, and the last `len % LOOKAHEAD` samples, go
+    /// sample by sample.
     pub fn process(&self, s: &mut ModelState<T, N, M>, inputs: [&[T]; M], out: &mut [T]) {
         let n = inputs.iter().fold(out.len(), |n, c| n.min(c.len()));
         // Slicing every channel to `n` first lets the bounds checks go.
         let inputs = inputs.map(|c| &c[..n]);
-        for (i, o) in out[..n].iter_mut().enumerate() {
-            let z = core::array::from_fn(|j| inputs[j][i]);
-            *o = self.step(s, z);
+        let out = &mut out[..n];
+        // A local copy nothing else can point to stays in registers across the loop.
+        let mut local = *s;
+        let whole = n - n % LOOKAHEAD;
+        let mut i = 0;
+        while i < whole {
+            let z: [[T; M]; LOOKAHEAD] =
+                core::array::from_fn(|m| core::array::from_fn(|j| inputs[j][i + m]));
+            let o: &mut [T; LOOKAHEAD] = (&mut out[i..i + LOOKAHEAD])
+                .try_into()
+                .expect("a run of LOOKAHEAD samples");
+            if !self.ahead.run(&mut local.x, &z, o) {
+                for (m, zm) in z.iter().enumerate() {
+                    o[m] = self.step(&mut local, *zm);
+                }
+            }
+            i += LOOKAHEAD;
         }
+        for i in whole..n {
+            out[i] = self.step(&mut local, core::array::from_fn(|j| inputs[j][i]));
+        }
+        *s = local;
     }
 
     /// Response from measurement `input` to the rate estimate at `freq_hz` (unitless for the
@@ -524,6 +557,31 @@ impl<T: Real, const N: usize, const M: usize> RateFilter<T> for ModelKalman<T, N
     fn step(&self, state: &mut Self::State, gyro_rad_s: T, accel_rad_s2: T) -> T {
         let z = core::array::from_fn(|j| if j == 0 { gyro_rad_s } else { accel_rad_s2 });
         ModelKalman::step(self, state, z)
+    }
+
+    /// [`process`](ModelKalman::process): the look-ahead recursion, equal to sample-by-sample
+    /// stepping to the rounding of `T`.
+    fn step_slice(
+        &self,
+        state: &mut Self::State,
+        gyro_rad_s: &[T],
+        accel_rad_s2: &[T],
+        out_rad_s: &mut [T],
+    ) {
+        let n = gyro_rad_s.len().min(out_rad_s.len());
+        // Past the end of the acceleration it is missing; a gyro-only model never reads it.
+        let m = if M > 1 { n.min(accel_rad_s2.len()) } else { n };
+        let inputs = core::array::from_fn(|j| {
+            if j == 0 {
+                &gyro_rad_s[..m]
+            } else {
+                &accel_rad_s2[..m]
+            }
+        });
+        self.process(state, inputs, &mut out_rad_s[..m]);
+        for k in m..n {
+            out_rad_s[k] = RateFilter::step(self, state, gyro_rad_s[k], T::nan());
+        }
     }
 
     /// The DC state of a constant gyro at the rate and zero acceleration

@@ -411,7 +411,8 @@ fn noisy_inputs(n: usize) -> (Vec<f64>, Vec<f64>) {
 }
 
 /// `RateFilter` on the model filters: the trait's step is the filter's own step (checked
-/// against filterpy above) bit for bit, block and sample by sample, missing samples counted;
+/// against filterpy above) bit for bit, and the block (the look-ahead recursion) equals it to
+/// 1e-12 of the signal's scale (the same sums grouped differently), missing samples counted;
 /// the gyro-only filter ignores `α`; the start state holds a constant rate (1e-9: the DC
 /// solve's rounding); the responses are the filter's paths and pass DC (1e-9).
 #[test]
@@ -432,7 +433,11 @@ fn model_filters_keep_the_rate_filter_interface() {
     kf.step_slice(&mut s_trait, &gyro, &accel, &mut block);
     for k in 0..n {
         let own = ModelKalman::step(&kf, &mut s_own, [gyro[k], accel[k]]);
-        assert_eq!(block[k].to_bits(), own.to_bits(), "4 states, sample {k}");
+        assert!(
+            (block[k] - own).abs() <= 1e-12 * 0.1,
+            "4 states, sample {k}: {} vs {own}",
+            block[k]
+        );
     }
     let c = kf.counts(&s_trait).unwrap();
     assert_eq!((c.missing_gyro, c.missing_accel, c.rejected), (5, 3, 0));
@@ -449,10 +454,14 @@ fn model_filters_keep_the_rate_filter_interface() {
         let own = ModelKalman::step(&g, &mut s_own, [gyro[k]]);
         assert_eq!(
             with_accel[k].to_bits(),
-            own.to_bits(),
+            without[k].to_bits(),
             "3 states, sample {k}"
         );
-        assert_eq!(without[k].to_bits(), own.to_bits(), "3 states, sample {k}");
+        assert!(
+            (without[k] - own).abs() <= 1e-12 * 0.1,
+            "3 states, sample {k}: {} vs {own}",
+            without[k]
+        );
     }
     let c = g.counts(&s_a).unwrap();
     assert_eq!((c.missing_gyro, c.missing_accel), (5, 0));
@@ -527,4 +536,55 @@ fn model_filter_crossover_is_the_gyro_paths_half_power_point() {
     }
     let g = ModelKalman::<f64, 3, 1>::new(&gyro_only_model()).unwrap();
     assert!(g.crossover_hz().is_none());
+}
+
+/// The look-ahead block against sample-by-sample stepping, in f64 (1e-12 of the signal's scale)
+/// and f32 (2e-6 of it, a few roundings of f32 over the filter's memory), for every start
+/// offset modulo the block and lengths that leave a tail, with missing samples inside blocks;
+/// the states and counters at the end agree too.
+#[test]
+fn lookahead_blocks_equal_sample_by_sample_steps() {
+    let n = 3001;
+    let (gyro, accel) = noisy_inputs(n);
+    let kf = ModelKalman::<f64, 4, 2>::new(&default_model()).unwrap();
+    let kf32 = ModelKalman::<f32, 4, 2>::new(&default_model()).unwrap();
+    let g32: Vec<f32> = gyro.iter().map(|&v| v as f32).collect();
+    let a32: Vec<f32> = accel.iter().map(|&v| v as f32).collect();
+    for start in 0..4 {
+        for len in [n - start, n - start - 6] {
+            let (g, a) = (&gyro[start..start + len], &accel[start..start + len]);
+            let mut s_block = kf.state_for([0.0, 0.0]);
+            let mut s_step = s_block;
+            let mut out = vec![0.0; len];
+            kf.process(&mut s_block, [g, a], &mut out);
+            for k in 0..len {
+                let want = kf.step(&mut s_step, [g[k], a[k]]);
+                assert!(
+                    (out[k] - want).abs() <= 1e-13,
+                    "f64 {start}+{k}: {} vs {want}",
+                    out[k]
+                );
+            }
+            for j in 0..4 {
+                let scale = s_step.x[j].abs().max(1e-3);
+                assert!((s_block.x[j] - s_step.x[j]).abs() <= 1e-12 * scale);
+            }
+            assert_eq!(s_block.missing, s_step.missing);
+
+            let (g, a) = (&g32[start..start + len], &a32[start..start + len]);
+            let mut s_block = kf32.state_zero();
+            let mut s_step = s_block;
+            let mut out = vec![0.0f32; len];
+            kf32.process(&mut s_block, [g, a], &mut out);
+            for k in 0..len {
+                let want = kf32.step(&mut s_step, [g[k], a[k]]);
+                assert!(
+                    (out[k] - want).abs() <= 2e-6 * 0.1,
+                    "f32 {start}+{k}: {} vs {want}",
+                    out[k]
+                );
+            }
+            assert_eq!(s_block.missing, s_step.missing);
+        }
+    }
 }
