@@ -58,4 +58,6 @@ pub enum Command {
     Response(commands::response::Args),
     /// Delay and gain of one column behind another, measured from the data.
     Delay(commands::delay::Args),
+    /// The gyro's and the accelerometer channel's bandwidths from a log with a known true rate.
+    Identify(commands::identify::Args),
 }

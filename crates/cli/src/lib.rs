@@ -42,6 +42,7 @@ pub fn run(cli: Cli, command_line: Vec<String>) -> anyhow::Result<()> {
         Command::Noise(args) => commands::noise::run(args, &ctx),
         Command::Response(args) => commands::response::run(args, &ctx),
         Command::Delay(args) => commands::delay::run(args, &ctx),
+        Command::Identify(args) => commands::identify::run(args, &ctx),
     }
 }
 

@@ -12,6 +12,7 @@ pub mod array_eval;
 pub mod calibrate;
 pub mod delay;
 pub mod filter;
+pub mod identify;
 pub mod noise;
 pub mod platform;
 pub mod reproduce;

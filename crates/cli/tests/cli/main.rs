@@ -16,6 +16,7 @@ mod io_real_data; // the reader on the real recordings
 mod io_roundtrip; // CSV written and read back; failed transactions leave nothing
 mod noise_references; // `noise --data phase|frequency` against Stable32 and allantools
 mod optimal; // issue 13's targets for the model filter and smoother through filter, stabilize, response
+mod optimal_tools; // issue 13: `identify`, `tune` for the model filter, `optimal-model`
 mod report_render; // the report in headless Chromium
 mod report_svg; // the report's SVG and HTML without a browser
 mod report_views; // heat maps, the log colour bar, the filter report's spectrograms, throttle maps and delays
