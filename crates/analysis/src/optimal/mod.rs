@@ -27,6 +27,7 @@ pub mod lti;
 pub mod mat;
 pub mod metrics;
 pub mod model;
+pub mod noise_fit;
 pub mod optimum;
 pub mod robust;
 pub mod smoother;

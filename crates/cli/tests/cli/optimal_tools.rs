@@ -189,3 +189,75 @@ fn identify_without_an_excitation_says_why() {
         "{err}"
     );
 }
+
+/// `tune` for the model filter on simulated static logs: the default platform's gyros are
+/// white, 0.005 °/s/√Hz; its accelerometers 300 µg RMS through a first-order 100 Hz bandwidth,
+/// i.e. a density of 300/√(π·100/2) = 23.94 µg/√Hz through the bandwidth (closed form); a
+/// second platform makes the accelerometers white at 50 µg/√Hz. Tolerance 5 % on the
+/// densities (60 s of Welch averages over the low band: about 1 % scatter).
+#[test]
+fn tune_measures_the_model_filters_noise() {
+    let check = |dir: &Path, platform: Option<&str>, accel_density: f64, accel_filtered: bool| {
+        let mut sim = vec![
+            "simulate",
+            "--static",
+            "--duration",
+            "60",
+            "--out",
+            "static.csv",
+            "-q",
+        ];
+        let mut tune = vec!["tune", "static.csv"];
+        if let Some(p) = platform {
+            sim.extend(["--platform", p]);
+            tune.extend(["--platform", p]);
+        }
+        let out = gyroaid().current_dir(dir).args(&sim).output().unwrap();
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let r = run_in(dir, &tune);
+        let sensors = r["model_filter"].as_array().unwrap();
+        assert_eq!(sensors.len(), 5, "{r}");
+        for s in sensors {
+            let d = s["density"].as_f64().unwrap();
+            if s["key"] == "noise_density_deg_s_rt_hz" {
+                assert!((d / 0.005 - 1.0).abs() < 0.05, "{s}");
+                assert_eq!(s["noise_filtered"], false, "{s}");
+            } else {
+                assert!((d / accel_density - 1.0).abs() < 0.05, "{s}");
+                assert_eq!(s["noise_filtered"], accel_filtered, "{s}");
+            }
+        }
+        // The terminal text carries the lines to paste.
+        let out = gyroaid().current_dir(dir).args(&tune).output().unwrap();
+        let text = String::from_utf8_lossy(&out.stdout);
+        assert!(
+            text.contains("noise_density_ug_rt_hz = ") && text.contains("# [[gyro]] axis = \"x\""),
+            "{text}"
+        );
+    };
+    let dir = tempfile::tempdir().unwrap();
+    check(
+        dir.path(),
+        None,
+        300.0 / (std::f64::consts::PI * 100.0 / 2.0).sqrt(),
+        true,
+    );
+
+    let dir = tempfile::tempdir().unwrap();
+    let out = gyroaid()
+        .current_dir(dir.path())
+        .arg("platform")
+        .output()
+        .unwrap();
+    let text = String::from_utf8(out.stdout).unwrap();
+    assert_eq!(text.matches("noise_rms_ug = 300.0").count(), 3);
+    let text = text
+        .replace("noise_rms_ug = 300.0", "noise_density_ug_rt_hz = 50.0")
+        .replace("noise_filtered = true ", "noise_filtered = false");
+    std::fs::write(dir.path().join("white.toml"), text).unwrap();
+    check(dir.path(), Some("white.toml"), 50.0, false);
+}
