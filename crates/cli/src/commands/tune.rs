@@ -164,9 +164,8 @@ fn model_noise(log: &crate::io::log::StaticLog) -> anyhow::Result<Vec<SensorNois
 fn model_text(sensors: &[SensorNoise]) -> String {
     use std::fmt::Write as _;
     let mut s = String::from(
-        "\nThe model filter (--filter optimal) takes the sensors' noise densities and colours \
-         (white to Nyquist, or through the bandwidth); measured here, platform values in brackets. \
-         Paste each pair into the table named:\n\n",
+        "\nThe model filter (--filter optimal): noise densities and colours measured here \
+         [platform values];\npaste each pair into the table named:\n\n",
     );
     for n in sensors {
         let colour = |filtered: bool| {
