@@ -117,15 +117,15 @@ impl<T: Real, const N: usize, const M: usize> Lookahead<T, N, M> {
     /// caller then runs it sample by sample, which handles missing samples).
     #[inline(always)]
     pub fn run(&self, x: &mut [T; N], z: &[[T; M]; LOOKAHEAD], out: &mut [T; LOOKAHEAD]) -> bool {
-        // One test for the block: a sum of finite values minus itself is 0 (a NaN or ±∞
-        // anywhere makes it NaN; a sum that overflows only sends the block the slow way).
+        // One test for the block: a sum of finite values is finite (a NaN or ±∞ anywhere
+        // makes it not; a sum that overflows only sends the block the slow way).
         let mut sum = T::zero();
         for zm in z {
             for &v in zm {
                 sum = sum + v;
             }
         }
-        if sum - sum != T::zero() {
+        if !sum.is_finite() {
             return false;
         }
         let x0 = *x;

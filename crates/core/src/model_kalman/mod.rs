@@ -177,7 +177,6 @@ pub struct ModelKalman<T, const N: usize, const M: usize> {
     h: [[T; N]; M],
     single_gain: [[T; N]; M],
     dc: [[T; M]; N],
-    ahead: Lookahead<T, N, M>,
     model: DiscreteModel<N, M>,
     steady: SteadyState<N, M>,
     den: Factored<N>,
@@ -273,7 +272,6 @@ impl<T: Real, const N: usize, const M: usize> ModelKalman<T, N, M> {
             h: cast("h", &model.h)?,
             single_gain: cast("r", &steady.single_channel_gain)?,
             dc: cast("phi", &dc)?,
-            ahead: Lookahead::new(&steady.closed_loop, &steady.gain)?,
             model: *model,
             steady,
             den,
@@ -390,8 +388,8 @@ impl<T: Real, const N: usize, const M: usize> ModelKalman<T, N, M> {
 
     /// Runs a block: `out[i]` from `inputs[j][i]`, over the shortest length.
     ///
-    /// Runs of [`LOOKAHEAD`] samples with every measurement finite go through the look-ahead
-    /// recursion ([`Lookahead`]): the same linear map as [`step`](Self::step) taken
+    /// On blocks of at least `16 · LOOKAHEAD` samples, runs of [`LOOKAHEAD`] samples with
+    /// every measurement finite go through the look-ahead recursion ([`Lookahead`]): the same linear map as [`step`](Self::step) taken
     /// [`LOOKAHEAD`] samples at a time, equal to it to the rounding of `T` (the products are
     /// regrouped). A run with a missing sample, and the last `len % LOOKAHEAD` samples, go
     /// sample by sample.
@@ -402,7 +400,19 @@ impl<T: Real, const N: usize, const M: usize> ModelKalman<T, N, M> {
         let out = &mut out[..n];
         // A local copy nothing else can point to stays in registers across the loop.
         let mut local = *s;
-        let whole = n - n % LOOKAHEAD;
+        // The coefficients are formed per call, not stored: the filter's size is part of the C
+        // interface (gyroaid-ffi's caller-owned structs), and forming them costs about as much
+        // as 30 samples.
+        let ahead = if n >= 16 * LOOKAHEAD {
+            Lookahead::<T, N, M>::new(&self.steady.closed_loop, &self.steady.gain).ok()
+        } else {
+            None
+        };
+        let whole = if ahead.is_some() {
+            n - n % LOOKAHEAD
+        } else {
+            0
+        };
         let mut i = 0;
         while i < whole {
             let z: [[T; M]; LOOKAHEAD] =
@@ -410,7 +420,7 @@ impl<T: Real, const N: usize, const M: usize> ModelKalman<T, N, M> {
             let o: &mut [T; LOOKAHEAD] = (&mut out[i..i + LOOKAHEAD])
                 .try_into()
                 .expect("a run of LOOKAHEAD samples");
-            if !self.ahead.run(&mut local.x, &z, o) {
+            if !ahead.as_ref().is_some_and(|a| a.run(&mut local.x, &z, o)) {
                 for (m, zm) in z.iter().enumerate() {
                     o[m] = self.step(&mut local, *zm);
                 }
