@@ -50,6 +50,7 @@ pub fn run_in(cli: &Cli, ctx: &Context) -> anyhow::Result<()> {
         Command::Noise(args) => commands::noise::run(args, ctx),
         Command::Response(args) => commands::response::run(args, ctx),
         Command::Delay(args) => commands::delay::run(args, ctx),
+        Command::Identify(args) => commands::identify::run(args, ctx),
     }
 }
 
