@@ -38,6 +38,8 @@ use crate::progress::NoProgress;
 use crate::psd::{self, WelchConfig};
 use crate::rate_filter::{self, AxisFilter, AxisNoise, RateFilterError, RateFilterSpec};
 use crate::tune::{GyroRecord, QSource};
+pub mod stream;
+
 use crate::views::{
     self, BusyWindow, Spectrogram, SpectrogramConfig, ThrottleMap, ThrottleMapConfig,
 };
@@ -617,6 +619,14 @@ pub fn spec_reads_acceleration(spec: &FilterSpec, platform: &Platform, alpha_giv
 
 /// Filters a log (see the module docs).
 pub fn filter_log(input: &LogFilterInput<'_>) -> Result<FilteredLog, LogFilterError> {
+    filter_log_built(input).map(|(log, _)| log)
+}
+
+/// [`filter_log`], and the filter built for every axis (the streamed run of [`stream`] carries
+/// these filters on past the first block).
+fn filter_log_built(
+    input: &LogFilterInput<'_>,
+) -> Result<(FilteredLog, Vec<Built>), LogFilterError> {
     let platform = input.platform;
     let fs = platform.sample_rate_hz;
     let plan = plan(input)?;
@@ -827,6 +837,44 @@ pub fn filter_log(input: &LogFilterInput<'_>) -> Result<FilteredLog, LogFilterEr
     }
 
     let static_ish = axes.iter().all(|a| a.static_ish);
+    let model_alone = matches!(plan, Plan::Model(_) | Plan::Smoother(_)) && !kalman;
+    let notes = summary_notes(&axes, fs, model_alone);
+    let kind = match &plan {
+        Plan::Settings(k, _) => Some(*k),
+        Plan::Chain(_) => None,
+        Plan::Model(_) => Some(FilterKind::Optimal),
+        Plan::Smoother(_) => Some(FilterKind::Smoother),
+    };
+    let spec = axes
+        .first()
+        .map_or_else(|| input.filter.to_string(), |a| a.settings.spec.clone());
+    let stem = spec
+        .parse()
+        .map_or_else(|_| "filtered".into(), |s| spec_stem(&s));
+    let figures = input
+        .figures
+        .then(|| figures(&axes, &gyro_cols, &outputs, &built, input.throttle, fs));
+    let log = FilteredLog {
+        spec,
+        stem,
+        kind,
+        noise: rq.then(|| input.noise.clone()),
+        acceleration,
+        sample_rate_hz: fs,
+        static_ish,
+        axes,
+        notes,
+        alpha_from_array_rad_s2: alpha_from_array,
+        outputs_rad_s: outputs,
+        figures,
+    };
+    Ok((log, built))
+}
+
+/// The remarks of the summary: an input that is not static, a low cutoff from the platform
+/// file, a model filter on the gyro alone (`model_alone`).
+fn summary_notes(axes: &[AxisFiltered], fs: f64, model_alone: bool) -> Vec<String> {
+    let static_ish = axes.iter().all(|a| a.static_ish);
     let mut notes = Vec::new();
     if !static_ish {
         let moving: Vec<String> = axes
@@ -848,41 +896,13 @@ pub fn filter_log(input: &LogFilterInput<'_>) -> Result<FilteredLog, LogFilterEr
             ));
         }
     }
-    if matches!(plan, Plan::Model(_) | Plan::Smoother(_)) && !kalman {
+    if model_alone {
         notes.push(
             "no angular acceleration (no accelerometers, no --alpha-column): the model filter runs on the gyro alone, the angular acceleration a random walk of its model"
                 .into(),
         );
     }
-    let kind = match &plan {
-        Plan::Settings(k, _) => Some(*k),
-        Plan::Chain(_) => None,
-        Plan::Model(_) => Some(FilterKind::Optimal),
-        Plan::Smoother(_) => Some(FilterKind::Smoother),
-    };
-    let spec = axes
-        .first()
-        .map_or_else(|| input.filter.to_string(), |a| a.settings.spec.clone());
-    let stem = spec
-        .parse()
-        .map_or_else(|_| "filtered".into(), |s| spec_stem(&s));
-    let figures = input
-        .figures
-        .then(|| figures(&axes, &gyro_cols, &outputs, &built, input.throttle, fs));
-    Ok(FilteredLog {
-        spec,
-        stem,
-        kind,
-        noise: rq.then(|| input.noise.clone()),
-        acceleration,
-        sample_rate_hz: fs,
-        static_ish,
-        axes,
-        notes,
-        alpha_from_array_rad_s2: alpha_from_array,
-        outputs_rad_s: outputs,
-        figures,
-    })
+    notes
 }
 
 /// `x` to seven significant digits (a lag in ms without float noise).
