@@ -82,7 +82,8 @@ macro_rules! with_state {
 
 fn start_state(filter: &AxisFilter, first_rad_s: f64) -> State {
     match filter {
-        AxisFilter::Raw(f) => State::Raw(f.start(first_rad_s)),
+        // The pass-through has no state.
+        AxisFilter::Raw(_) => State::Raw(()),
         AxisFilter::Butterworth(f) => State::Butterworth(f.start(first_rad_s)),
         AxisFilter::Pt1(f) => State::Pt1(f.start(first_rad_s)),
         AxisFilter::Kalman(f) => State::Kalman(f.start(first_rad_s)),
