@@ -174,7 +174,9 @@ pub(crate) fn time_base_of(
     time_request: Option<&ColumnRequest>,
 ) -> Result<(TimeAxis, TimeReport), InputError> {
     let Some(time_request) = time_request else {
-        let rate_hz = options.rate_hz.expect("a read without a time column states its rate");
+        let rate_hz = options
+            .rate_hz
+            .expect("a read without a time column states its rate");
         let report = TimeReport {
             source: "rate".to_string(),
             sample_rate_hz: rate_hz,
