@@ -94,3 +94,41 @@ def test_summarize_refuses_bad_settings(tmp_path):
         gyroaid.summarize(log, kind="simulate")
     with pytest.raises(ValueError, match="--out"):
         gyroaid.summarize(log, kind="noise", columns="gyro_x", out="somewhere")
+
+
+@pytest.mark.parametrize("command", [["noise", "--columns", "gyro_x,gyro_y"],
+                                     ["filter", "--filter", "butterworth:2:50"]])
+def test_summary_parquet_equals_summary_csv_read_by_pyarrow(tmp_path, command):
+    """summary.parquet, read by pyarrow (an independent Parquet reader), holds the rows of
+    summary.csv cell for cell (tolerance zero), with the documented column types and each
+    unit in the field metadata under b"unit"."""
+    pq = pytest.importorskip("pyarrow.parquet", reason="pyarrow is not installed")
+    exe = cli()
+    logs = tmp_path / "logs"
+    make_logs(exe, logs)
+    out = tmp_path / "out"
+    run = subprocess.run([exe, "-q", command[0], str(logs), *command[1:], "--out", str(out)],
+                         capture_output=True, text=True)
+    assert run.returncode == 4, run.stderr
+    if not (out / "summary.parquet").exists():
+        pytest.skip("this gyroaid binary is built without the columnar feature")
+    with open(out / "summary.csv", newline="") as f:
+        reader = csv.reader(f)
+        header = next(reader)
+        expected = list(reader)
+    table = pq.read_table(out / "summary.parquet")
+    assert table.column_names == header
+    rows = table.to_pylist()
+    assert len(rows) == len(expected) == 3 * 2 + 1  # two columns or axes per log, the failure
+    for row, cells in zip(rows, expected):
+        for h, text in zip(header, cells):
+            assert same(text, row[h]), (row["log"], h, text, row[h])
+    for field in table.schema:
+        name = field.name
+        if name.endswith("]"):
+            unit = name[name.index("[") + 1:-1]
+            assert field.metadata == {b"unit": unit.encode()}, name
+            assert str(field.type) == "double", name
+    types = {f.name: str(f.type) for f in table.schema}
+    assert types["samples"] == "int64" and types["log"] == "string"
+    assert types["status"] == "string" and types["notes"] == "string"

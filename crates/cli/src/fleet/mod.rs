@@ -2,7 +2,8 @@
 //!
 //! A log command given several logs, a folder or a glob runs the same single-log code on each
 //! log, in parallel (rayon, `--jobs N`), each into its own folder `<out>/<stem>/`, and writes
-//! the summary beside them: `summary.csv`, `summary.json` (one row per log and column, read
+//! the summary beside them: `summary.csv`, `summary.json`, `summary.parquet` (feature
+//! `columnar`; one row per log and column, read
 //! from each log's result JSON, [`summary`]) and `summary.html` ([`report`]). A log that fails
 //! is a row naming its error; the others go on. Everything is one output transaction, so a
 //! run that fails as a whole (bad flags, every log failing, the summary not writable) leaves
@@ -214,16 +215,28 @@ impl Plan {
         }
         let dir = all.folder(out)?;
         dir.write("summary.csv", |w| summary.write_csv(w))?;
+        #[cfg(feature = "columnar")]
+        dir.write_bytes(
+            "summary.parquet",
+            &summary
+                .parquet()
+                .map_err(|e| anyhow::anyhow!("could not encode summary.parquet: {e}"))?,
+        )?;
         let json = summary.json();
         dir.write_json("summary.json", &json)?;
         let html = report::summary_report(&summary, &ctx.command_line).render();
         dir.write_bytes("summary.html", html.as_bytes())?;
         ctx.finish(all, &json, || summary.text())?;
         ctx.say(&format!(
-            "{} logs: each log's results in {}/<stem>/, the summary in {}/summary.csv, summary.json, summary.html",
+            "{} logs: each log's results in {}/<stem>/, the summary in {}/summary.csv, {}summary.json, summary.html",
             self.logs.len(),
             out.display(),
-            out.display()
+            out.display(),
+            if cfg!(feature = "columnar") {
+                "summary.parquet, "
+            } else {
+                ""
+            }
         ));
         if failures.is_empty() {
             Ok(())

@@ -54,6 +54,10 @@ fn item(p: impl Into<String>) -> Src {
 fn sub(p: &str) -> Src {
     Sub(p.into())
 }
+/// Columns read from the row's item, as (name, unit, JSON pointer).
+fn items<'a>(list: &'a [(&str, &'static str, &str)]) -> impl Iterator<Item = Col> + 'a {
+    list.iter().map(|&(name, unit, p)| col(name, unit, item(p)))
+}
 
 /// The IEEE-952 terms in the units `noise` prints them in, as (summary name, JSON key, unit).
 const TERMS: [(&str, &str, &str); 6] = [
@@ -126,22 +130,16 @@ impl Kind {
                 c.extend([
                     col("band_lo", "Hz", top("/settings/band_hz/0")),
                     col("band_hi", "Hz", top("/settings/band_hz/1")),
-                    col("mean", "deg/s", item("/mean_deg_s")),
-                    col("rms", "deg/s", item("/rms_deg_s")),
-                    col(
-                        "paper_level",
-                        "deg/s/rtHz",
-                        item("/paper_level_deg_s_rt_hz"),
-                    ),
-                    col(
-                        "band_density",
-                        "deg/s/rtHz",
-                        item("/band_density_deg_s_rt_hz"),
-                    ),
-                    col("band_rms", "deg/s", item("/band_rms_deg_s")),
-                    col("static", "", item("/static_check/is_static")),
-                    col("static_ratio", "", item("/static_check/ratio")),
                 ]);
+                c.extend(items(&[
+                    ("mean", "deg/s", "/mean_deg_s"),
+                    ("rms", "deg/s", "/rms_deg_s"),
+                    ("paper_level", "deg/s/rtHz", "/paper_level_deg_s_rt_hz"),
+                    ("band_density", "deg/s/rtHz", "/band_density_deg_s_rt_hz"),
+                    ("band_rms", "deg/s", "/band_rms_deg_s"),
+                    ("static", "", "/static_check/is_static"),
+                    ("static_ratio", "", "/static_check/ratio"),
+                ]));
                 for (name, key, unit) in TERMS {
                     let fit = |field: &str| item(format!("/fit/terms/{key}/{field}"));
                     c.push(col(format!("{name}_fit"), unit, fit("value")));
@@ -152,45 +150,41 @@ impl Kind {
                         item(format!("/slope_readings/{key}/value")),
                     ));
                 }
-                c.extend([
-                    col("fit_reduced_chi2", "", item("/fit/reduced_chi2")),
-                    col("verdict", "", item("/verdict")),
-                    col("filter_r", "deg^2/s^2", item("/filter_r/r_deg2_s2")),
-                ]);
+                c.extend(items(&[
+                    ("fit_reduced_chi2", "", "/fit/reduced_chi2"),
+                    ("verdict", "", "/verdict"),
+                    ("filter_r", "deg^2/s^2", "/filter_r/r_deg2_s2"),
+                ]));
             }
             Kind::Filter => {
-                c.push(col("axis", "", item("/axis")));
-                c.push(col("gyro_column", "", item("/gyro_column")));
+                c.extend(items(&[
+                    ("axis", "", "/axis"),
+                    ("gyro_column", "", "/gyro_column"),
+                ]));
                 c.extend(common());
-                c.extend([
-                    col("filter", "", top("/kind")),
-                    col("settings", "", item("/filter")),
-                    col("order", "", item("/settings/order")),
-                    col("cutoff", "Hz", item("/settings/cutoff_hz")),
-                    col("noise_source", "", top("/noise_source")),
-                    col("r", "deg^2/s^2", item("/r_deg2_s2")),
-                    col("q", "deg^2/s^4", item("/q_deg2_s4")),
-                    col("steady_gain", "", item("/steady_gain")),
-                    col("crossover", "Hz", item("/crossover_hz")),
-                    col("missing_gyro", "", item("/missing_gyro")),
-                    col("missing_accel", "", item("/missing_accel")),
-                    col("rejected", "", item("/rejected")),
-                    col("static", "", item("/static_ish")),
-                    col(
-                        "input_level",
-                        "deg/s/rtHz",
-                        item("/input_level_deg_s_rt_hz"),
-                    ),
-                    col(
-                        "output_level",
-                        "deg/s/rtHz",
-                        item("/output_level_deg_s_rt_hz"),
-                    ),
-                    col("level_ratio", "", item("/level_ratio")),
-                    col("input_rms", "deg/s", item("/input_rms_deg_s")),
-                    col("output_rms", "deg/s", item("/output_rms_deg_s")),
-                    col("output_column", "", item("/output_column")),
-                ]);
+                c.push(col("filter", "", top("/kind")));
+                c.extend(items(&[
+                    ("settings", "", "/filter"),
+                    ("order", "", "/settings/order"),
+                    ("cutoff", "Hz", "/settings/cutoff_hz"),
+                ]));
+                c.push(col("noise_source", "", top("/noise_source")));
+                c.extend(items(&[
+                    ("r", "deg^2/s^2", "/r_deg2_s2"),
+                    ("q", "deg^2/s^4", "/q_deg2_s4"),
+                    ("steady_gain", "", "/steady_gain"),
+                    ("crossover", "Hz", "/crossover_hz"),
+                    ("missing_gyro", "", "/missing_gyro"),
+                    ("missing_accel", "", "/missing_accel"),
+                    ("rejected", "", "/rejected"),
+                    ("static", "", "/static_ish"),
+                    ("input_level", "deg/s/rtHz", "/input_level_deg_s_rt_hz"),
+                    ("output_level", "deg/s/rtHz", "/output_level_deg_s_rt_hz"),
+                    ("level_ratio", "", "/level_ratio"),
+                    ("input_rms", "deg/s", "/input_rms_deg_s"),
+                    ("output_rms", "deg/s", "/output_rms_deg_s"),
+                    ("output_column", "", "/output_column"),
+                ]));
             }
             Kind::Delay => {
                 c.push(col("signal", "", item("/signal")));
@@ -199,44 +193,51 @@ impl Kind {
                     col("sample_rate", "Hz", top("/sample_rate_hz")),
                     col("duration", "s", Duration),
                     col("samples", "", top("/samples")),
-                    col("freq", "Hz", sub("/freq_hz")),
-                    col("delay", "ms", sub("/delay_ms")),
-                    col("delay_sigma", "ms", sub("/delay_std_error_ms")),
-                    col("phase", "deg", sub("/phase_deg")),
-                    col("gain", "", sub("/gain")),
-                    col("gain_sigma", "", sub("/gain_std_error")),
-                    col("gain_db", "dB", sub("/gain_db")),
-                    col("segments", "", sub("/segments")),
-                    col("xcorr_delay", "ms", item("/cross_correlation_delay_ms")),
                 ]);
+                c.extend(
+                    [
+                        ("freq", "Hz", "/freq_hz"),
+                        ("delay", "ms", "/delay_ms"),
+                        ("delay_sigma", "ms", "/delay_std_error_ms"),
+                        ("phase", "deg", "/phase_deg"),
+                        ("gain", "", "/gain"),
+                        ("gain_sigma", "", "/gain_std_error"),
+                        ("gain_db", "dB", "/gain_db"),
+                        ("segments", "", "/segments"),
+                    ]
+                    .map(|(name, unit, p)| col(name, unit, sub(p))),
+                );
+                c.push(col(
+                    "xcorr_delay",
+                    "ms",
+                    item("/cross_correlation_delay_ms"),
+                ));
             }
             Kind::Tune => {
-                c.push(col("axis", "", item("/axis")));
-                c.push(col("gyro_column", "", item("/gyro_column")));
+                c.extend(items(&[
+                    ("axis", "", "/axis"),
+                    ("gyro_column", "", "/gyro_column"),
+                ]));
                 c.extend(common());
-                c.extend([
-                    col("q_source", "", top("/q_source")),
-                    col("gyro_mean", "deg/s", item("/gyro_mean_deg_s")),
-                    col("r", "deg^2/s^2", item("/r_deg2_s2")),
-                    col("r_welch", "deg^2/s^2", item("/r_welch_deg2_s2")),
-                    col(
-                        "gyro_density",
-                        "deg/s/rtHz",
-                        item("/gyro_density_deg_s_rt_hz"),
-                    ),
-                    col("q", "deg^2/s^4", item("/q_deg2_s4")),
-                    col("spec_r", "deg^2/s^2", item("/spec_r_deg2_s2")),
-                    col("spec_q", "deg^2/s^4", item("/spec_q_deg2_s4")),
-                    col("r_ratio_to_spec", "", item("/r_ratio_to_spec")),
-                    col("q_ratio_to_spec", "", item("/q_ratio_to_spec")),
-                    col("steady_gain", "", item("/steady_gain")),
-                    col("crossover", "Hz", item("/crossover_hz")),
-                    col(
+                c.push(col("q_source", "", top("/q_source")));
+                c.extend(items(&[
+                    ("gyro_mean", "deg/s", "/gyro_mean_deg_s"),
+                    ("r", "deg^2/s^2", "/r_deg2_s2"),
+                    ("r_welch", "deg^2/s^2", "/r_welch_deg2_s2"),
+                    ("gyro_density", "deg/s/rtHz", "/gyro_density_deg_s_rt_hz"),
+                    ("q", "deg^2/s^4", "/q_deg2_s4"),
+                    ("spec_r", "deg^2/s^2", "/spec_r_deg2_s2"),
+                    ("spec_q", "deg^2/s^4", "/spec_q_deg2_s4"),
+                    ("r_ratio_to_spec", "", "/r_ratio_to_spec"),
+                    ("q_ratio_to_spec", "", "/q_ratio_to_spec"),
+                    ("steady_gain", "", "/steady_gain"),
+                    ("crossover", "Hz", "/crossover_hz"),
+                    (
                         "predicted_level",
                         "deg/s/rtHz",
-                        item("/predicted_level_deg_s_rt_hz"),
+                        "/predicted_level_deg_s_rt_hz",
                     ),
-                ]);
+                ]));
             }
         }
         c
@@ -591,5 +592,142 @@ fn duration(result: &Value) -> Value {
             .map(Value::Number)
             .unwrap_or(Value::Null),
         _ => Value::Null,
+    }
+}
+
+/// The type of a summary column in `summary.parquet`: fixed by the column (not by the values
+/// of one run), so the summaries of many runs have one schema and concatenate.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum CellType {
+    /// Text (names, settings, verdicts, notes, errors).
+    Text,
+    /// A real number; every column with a unit is one.
+    Real,
+    /// A count.
+    Count,
+    /// true/false.
+    Flag,
+}
+
+/// Unit-less columns that hold counts.
+const COUNTS: [&str; 6] = [
+    "samples",
+    "order",
+    "missing_gyro",
+    "missing_accel",
+    "rejected",
+    "segments",
+];
+/// Unit-less columns that hold real numbers (ratios, gains).
+const REALS: [&str; 8] = [
+    "static_ratio",
+    "fit_reduced_chi2",
+    "steady_gain",
+    "level_ratio",
+    "gain",
+    "gain_sigma",
+    "r_ratio_to_spec",
+    "q_ratio_to_spec",
+];
+
+impl Summary {
+    /// The type of each header cell, in header order.
+    pub fn cell_types(&self) -> Vec<CellType> {
+        let mut types = vec![CellType::Text; LEAD.len()];
+        types.extend(self.kind.columns().iter().map(|c| {
+            if !c.1.is_empty() || REALS.contains(&c.0.as_str()) {
+                CellType::Real
+            } else if COUNTS.contains(&c.0.as_str()) {
+                CellType::Count
+            } else if c.0 == "static" {
+                CellType::Flag
+            } else {
+                CellType::Text
+            }
+        }));
+        types.push(CellType::Text);
+        types
+    }
+}
+
+#[cfg(feature = "columnar")]
+mod parquet_out {
+    use std::collections::HashMap;
+    use std::sync::Arc;
+
+    use arrow_array::{ArrayRef, BooleanArray, Float64Array, Int64Array, RecordBatch, StringArray};
+    use arrow_schema::{DataType, Field, Schema};
+    use gyroaid_logs::columnar::UNIT_KEY;
+    use parquet::arrow::ArrowWriter;
+    use parquet::basic::Compression;
+    use parquet::file::properties::WriterProperties;
+    use serde_json::Value;
+
+    use super::{CellType, Summary, cell_text};
+
+    impl Summary {
+        /// `summary.parquet` (Snappy): the rows of `summary.csv` with typed columns
+        /// ([`CellType`]: text as UTF-8, reals as float64, counts as int64, flags as boolean,
+        /// a missing value as null), the same column names (`output_level[deg/s/rtHz]`) and
+        /// each unit also in the field's metadata under `unit`. A value that does not fit its
+        /// column's type (which the results never give) is null, never a wrong number.
+        pub fn parquet(&self) -> Result<Vec<u8>, String> {
+            let types = self.cell_types();
+            let mut fields = Vec::with_capacity(self.header.len());
+            let mut arrays: Vec<ArrayRef> = Vec::with_capacity(self.header.len());
+            let mut buffer = ryu::Buffer::new();
+            for (k, (name, ty)) in self.header.iter().zip(&types).enumerate() {
+                let cells = self.rows.iter().map(|r| r.0.get(k).map(|(_, v)| v));
+                let (data_type, array): (DataType, ArrayRef) = match ty {
+                    CellType::Real => (
+                        DataType::Float64,
+                        Arc::new(Float64Array::from_iter(
+                            cells.map(|v| v.and_then(Value::as_f64)),
+                        )),
+                    ),
+                    CellType::Count => (
+                        DataType::Int64,
+                        Arc::new(Int64Array::from_iter(
+                            cells.map(|v| v.and_then(Value::as_i64)),
+                        )),
+                    ),
+                    CellType::Flag => (
+                        DataType::Boolean,
+                        Arc::new(BooleanArray::from_iter(
+                            cells.map(|v| v.and_then(Value::as_bool)),
+                        )),
+                    ),
+                    CellType::Text => (
+                        DataType::Utf8,
+                        Arc::new(StringArray::from_iter(cells.map(|v| match v {
+                            None | Some(Value::Null) => None,
+                            Some(v) => Some(cell_text(&mut buffer, v)),
+                        }))),
+                    ),
+                };
+                let mut field = Field::new(name, data_type, true);
+                if let Some(unit) = name
+                    .strip_suffix(']')
+                    .and_then(|n| n.split_once('['))
+                    .map(|(_, u)| u)
+                {
+                    field = field
+                        .with_metadata(HashMap::from([(UNIT_KEY.to_string(), unit.to_string())]));
+                }
+                fields.push(field);
+                arrays.push(array);
+            }
+            let schema = Arc::new(Schema::new(fields));
+            let batch = RecordBatch::try_new(schema.clone(), arrays).map_err(|e| e.to_string())?;
+            let props = WriterProperties::builder()
+                .set_compression(Compression::SNAPPY)
+                .build();
+            let mut bytes = Vec::new();
+            let mut writer =
+                ArrowWriter::try_new(&mut bytes, schema, Some(props)).map_err(|e| e.to_string())?;
+            writer.write(&batch).map_err(|e| e.to_string())?;
+            writer.close().map_err(|e| e.to_string())?;
+            Ok(bytes)
+        }
     }
 }

@@ -155,16 +155,19 @@ fn noise_over_a_folder_and_a_file_equals_the_single_runs_and_a_broken_log_is_a_r
         .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
         .collect();
     entries.sort();
+    let mut expected = vec![
+        "a",
+        "a-2",
+        "b",
+        "summary.csv",
+        "summary.html",
+        "summary.json",
+    ];
+    if cfg!(feature = "columnar") {
+        expected.push("summary.parquet");
+    }
     assert_eq!(
-        entries,
-        [
-            "a",
-            "a-2",
-            "b",
-            "summary.csv",
-            "summary.html",
-            "summary.json"
-        ],
+        entries, expected,
         "one folder per log that succeeded (none for the broken one), the summary beside"
     );
 

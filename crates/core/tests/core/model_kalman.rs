@@ -431,6 +431,12 @@ fn model_filters_keep_the_rate_filter_interface() {
     let mut s_own = kf.state_for([0.0, 0.0]);
     let mut block = vec![0.0; n];
     kf.step_slice(&mut s_trait, &gyro, &accel, &mut block);
+    // Not bit for bit: the block call runs 4 samples at a time (the look-ahead recursion of
+    // `model_kalman::ahead`), which forms the same sums grouped differently, so the two paths
+    // round differently. The filter is stable, so rounding differences stay near 1e-16 relative
+    // and do not grow; the bound, 1e-12 of the signal's scale (0.1), leaves room for that. The
+    // block against single steps at every offset and block length is
+    // `lookahead_blocks_equal_sample_by_sample_steps`.
     for k in 0..n {
         let own = ModelKalman::step(&kf, &mut s_own, [gyro[k], accel[k]]);
         assert!(
