@@ -2,18 +2,21 @@
 """Reading speed of gyroaid's CSV reader against pandas.read_csv, on the same file.
 
 Generates (once) a 10^7-row CSV with four numeric columns `t[s],a,b,c` OUTSIDE the repository
-(default /tmp/gyroaid-bench/rows1e7.csv, about 480 MB), then reads it with pandas.read_csv
-(default C engine, best of 3) and with gyroaid (the `csv_read` bench in its timed mode, best
-of 5), and prints MB/s of both and their ratio.
+(default /tmp/gyroaid-bench/rows1e7.csv, about 480 MB), builds the `csv_speed` example of
+gyroaid-logs, then reads the file alternately with pandas.read_csv (default C engine) and with
+gyroaid (`csv_speed FILE 1`: the columns a, b, c and the time column, checked) --repeats times,
+and prints MB/s of both (best wall time), their ratio, the CPU seconds of the best runs and the
+load average before and after, so that numbers taken on a shared machine can be judged.
 
-    /work/venv/bin/python bench/peers/csv_read_vs_pandas.py [--rows N] [--file PATH]
+    /work/venv/bin/python bench/peers/csv_read_vs_pandas.py [--rows N] [--file PATH] [--repeats 3]
 
-Both readers decode every column to float64 and keep it in memory; the file is in the page
-cache for both (each is run more than once and the best time is kept).
+Both readers decode every column they read to float64 and keep it in memory; the file is in the
+page cache for both (each is run more than once and the best time is kept).
 """
 import argparse
 import os
 import re
+import resource
 import subprocess
 import sys
 import time
@@ -55,28 +58,38 @@ def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--rows", type=int, default=10_000_000)
     ap.add_argument("--file", default=None)
+    ap.add_argument("--repeats", type=int, default=3)
     args = ap.parse_args()
     path = args.file or f"/tmp/gyroaid-bench/rows{args.rows:.0e}.csv".replace("+0", "")
     repo, size_mb = bench_file(path, args.rows, generate)
 
-    best = float("inf")
-    for _ in range(3):
-        t0 = time.perf_counter()
+    subprocess.run(
+        ["cargo", "build", "--release", "-q", "-p", "gyroaid-logs", "--example", "csv_speed"],
+        cwd=repo, check=True,
+    )
+    exe = os.path.join(repo, "target", "release", "examples", "csv_speed")
+    load_before = os.getloadavg()
+    peer, ours = (float("inf"), 0.0), (float("inf"), 0.0)
+    for _ in range(args.repeats):
+        cpu0, t0 = time.process_time(), time.perf_counter()
         df = pd.read_csv(path)
-        best = min(best, time.perf_counter() - t0)
+        wall, cpu = time.perf_counter() - t0, time.process_time() - cpu0
         assert df.shape == (args.rows, 4), df.shape
-    pandas_mb_s = size_mb / best
-    print(f"pandas {pd.__version__}: best {best:.3f} s, {pandas_mb_s:.0f} MB/s")
-
-    env = dict(os.environ, GYROAID_CSV_BENCH_FILE=path)
-    out = subprocess.run(
-        ["cargo", "bench", "-q", "-p", "gyroaid", "--bench", "csv_read"],
-        cwd=repo, env=env, check=True, capture_output=True, text=True,
-    ).stdout
-    ours_s = float(re.search(r"gyroaid_best_s=([0-9.]+)", out).group(1))
-    ours_mb_s = size_mb / ours_s
-    print(f"gyroaid: best {ours_s:.3f} s, {ours_mb_s:.0f} MB/s")
-    print(f"file {size_mb:.0f} MB; gyroaid/pandas speed ratio {ours_mb_s / pandas_mb_s:.2f}")
+        del df
+        peer = min(peer, (wall, cpu))
+        before = resource.getrusage(resource.RUSAGE_CHILDREN)
+        out = subprocess.run([exe, path, "1"], check=True, capture_output=True, text=True).stdout
+        after = resource.getrusage(resource.RUSAGE_CHILDREN)
+        cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
+        ours = min(ours, (float(re.search(r"best ([0-9.]+) s", out).group(1)), cpu))
+    load_after = os.getloadavg()
+    print(f"load average (1 min) {load_before[0]:.2f} before, {load_after[0]:.2f} after; "
+          f"{os.cpu_count()} cores")
+    print(f"pandas {pd.__version__}: best {peer[0]:.3f} s, {size_mb / peer[0]:.0f} MB/s "
+          f"(CPU {peer[1]:.2f} s)")
+    print(f"gyroaid: best {ours[0]:.3f} s, {size_mb / ours[0]:.0f} MB/s "
+          f"(CPU {ours[1]:.2f} s for the process, {size_mb / ours[1]:.0f} MB per CPU-second)")
+    print(f"file {size_mb:.0f} MB; gyroaid/pandas speed ratio {peer[0] / ours[0]:.2f}")
 
 
 if __name__ == "__main__":

@@ -211,6 +211,7 @@ def main():
             print("filter agreement:", check_filter(py_out, ours_out), flush=True)
             results.append(("filter: read + Butterworth + write", "pandas + sosfilt + to_csv",
                             peer, ours))
+        load_before = os.getloadavg()
         print("\n| job | Python pipeline | gyroaid | ratio | CPU s, Python / gyroaid | CPU ratio |")
         print("| --- | --- | --- | --- | --- | --- |")
         for name, peer_name, peer, ours in results:
@@ -221,6 +222,9 @@ def main():
             print(f"| {name} | {peer_name} {best_peer[0]:.2f} s | {best_ours[0]:.3f} s "
                   f"| {best_peer[0] / best_ours[0]:.1f}x | {best_peer[1]:.2f} / {best_ours[1]:.2f} "
                   f"| {best_peer[1] / best_ours[1]:.1f}x |", flush=True)
+        load_after = os.getloadavg()
+        print(f"\nload average (1 min) {load_before[0]:.2f} before the timed runs, "
+              f"{load_after[0]:.2f} after")
 
 
 if __name__ == "__main__":

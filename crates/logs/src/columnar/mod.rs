@@ -43,7 +43,7 @@ use std::path::Path;
 use gyroaid_analysis::progress::Progress;
 
 use crate::csv::header::{self, HeaderField};
-use crate::csv::stamps::{RowPlaces, time_base_of};
+use crate::csv::stamps::{RowLocator, time_base_of};
 use crate::csv::units::{Unit, UnitSuffix, split_name_unit};
 use crate::csv::{ColumnRequest, InputError, Location, ReadOptions, Table, assemble, num};
 
@@ -324,7 +324,7 @@ impl ColumnarReader {
                 values.iter_mut().for_each(|v| *v *= factor);
             }
         }
-        let places = RowPlaces { cell: &cell };
+        let places = RowLocator::Rows(&cell);
         let (time, mut report) = time_base_of(
             name,
             &self.options,

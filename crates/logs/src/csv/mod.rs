@@ -375,32 +375,59 @@ pub(crate) fn assemble(
     time: TimeAxis,
     report: TimeReport,
 ) -> Table {
-    let mut used = vec![false; data.len()];
-    let mut out_columns = Vec::with_capacity(n_requests);
-    for (i, r) in layout.resolved.iter().take(n_requests).enumerate() {
-        let slot = layout.slot_of_request[i];
-        let values = if used[slot] || layout.slot_of_request[i + 1..n_requests].contains(&slot) {
-            data[slot].clone()
-        } else {
-            std::mem::take(&mut data[slot])
-        };
-        used[slot] = true;
-        let field = &fields[r.field];
-        out_columns.push(Column {
-            name: field.name.clone(),
-            header: field.header.clone(),
-            unit: r.unit,
-            quantity: r.quantity,
-            values,
-        });
-    }
+    let values = take_slots(data, &layout.slot_of_request[..n_requests]);
+    let columns = column_heads(fields, layout, n_requests)
+        .into_iter()
+        .zip(values)
+        .map(|(head, values)| Column { values, ..head })
+        .collect();
     Table {
         source,
-        columns: out_columns,
+        columns,
         time,
         sample_rate_hz: report.sample_rate_hz,
         time_report: report,
     }
+}
+
+/// The first `n_requests` requested columns of `layout` (name, header, unit, quantity;
+/// `values` empty).
+pub(crate) fn column_heads(
+    fields: &[HeaderField],
+    layout: &header::Layout,
+    n_requests: usize,
+) -> Vec<Column> {
+    layout
+        .resolved
+        .iter()
+        .take(n_requests)
+        .map(|r| {
+            let field = &fields[r.field];
+            Column {
+                name: field.name.clone(),
+                header: field.header.clone(),
+                unit: r.unit,
+                quantity: r.quantity,
+                values: Vec::new(),
+            }
+        })
+        .collect()
+}
+
+/// The values of each request from its slot in `data` (`slot_of_request`, in request order):
+/// a slot that a later request reads too is copied, the last request of a slot takes it.
+pub(crate) fn take_slots(data: &mut [Vec<f64>], slot_of_request: &[usize]) -> Vec<Vec<f64>> {
+    slot_of_request
+        .iter()
+        .enumerate()
+        .map(|(i, &slot)| {
+            if slot_of_request[i + 1..].contains(&slot) {
+                data[slot].clone()
+            } else {
+                std::mem::take(&mut data[slot])
+            }
+        })
+        .collect()
 }
 
 fn validate_options(name: &str, options: &ReadOptions) -> Result<(), InputError> {

@@ -28,11 +28,10 @@ pub(super) fn parse_partial(s: &[u8]) -> Option<(f64, usize)> {
 /// different value.
 #[inline(always)]
 fn exact_short(s: &[u8]) -> Option<(f64, usize)> {
-    let (negative, mut i) = match s.first()? {
-        b'-' => (true, 1),
-        b'+' => (false, 1),
-        _ => (false, 0),
-    };
+    // Without branches: the sign of logged rates is as random as their noise.
+    let first = *s.first()?;
+    let negative = first == b'-';
+    let mut i = usize::from(negative || first == b'+');
     let mut mantissa = 0u64;
     let int_start = i;
     i = digits(s, i, &mut mantissa);
@@ -90,22 +89,39 @@ fn exact_short(s: &[u8]) -> Option<(f64, usize)> {
     } else {
         return None;
     };
-    Some((if negative { -value } else { value }, i))
+    let value = f64::from_bits(value.to_bits() | (u64::from(negative) << 63));
+    Some((value, i))
 }
 
 /// Appends the decimal digits of `s` from `i` to `mantissa` (wrapping: the caller rejects more
 /// than 19 digits); returns the index after the last digit.
+///
+/// Eight bytes at a time: a run of fewer than eight digits ending inside the word (the usual
+/// end of a number) is found from the mask of non-digit bytes and read by the same
+/// multiplications, its digits moved to the top of the word and `'0'`s put before them, so a
+/// number costs no branch per digit.
 #[inline(always)]
 fn digits(s: &[u8], mut i: usize, mantissa: &mut u64) -> usize {
     while let Some(eight) = s.get(i..i + 8) {
         let v = u64::from_le_bytes(eight.try_into().expect("8 bytes"));
-        if !all_digits(v) {
-            break;
+        let not_digits = non_digit_bytes(v);
+        if not_digits == 0 {
+            *mantissa = mantissa
+                .wrapping_mul(100_000_000)
+                .wrapping_add(eight_digits(v));
+            i += 8;
+            continue;
         }
-        *mantissa = mantissa
-            .wrapping_mul(100_000_000)
-            .wrapping_add(eight_digits(v));
-        i += 8;
+        // The mask is exact up to the first non-digit byte (no borrow or carry comes from the
+        // digits below it), which is all that is read of it.
+        let k = (not_digits.trailing_zeros() / 8) as usize;
+        if k > 0 {
+            let padded = (v << (8 * (8 - k))) | (ZEROS >> (8 * k));
+            *mantissa = mantissa
+                .wrapping_mul(POW10_U64[k])
+                .wrapping_add(eight_digits(padded));
+        }
+        return i + k;
     }
     while let Some(&b) = s.get(i) {
         if !b.is_ascii_digit() {
@@ -117,14 +133,28 @@ fn digits(s: &[u8], mut i: usize, mantissa: &mut u64) -> usize {
     i
 }
 
+/// Eight ASCII `'0'`s.
+const ZEROS: u64 = 0x3030_3030_3030_3030;
+
+/// `10^k` for `k < 8`.
+const POW10_U64: [u64; 8] = [1, 10, 100, 1_000, 10_000, 100_000, 1_000_000, 10_000_000];
+
+/// The top bit of every byte of `v` (little-endian) that is not an ASCII digit, exact up to
+/// and including the first such byte: a byte below `'0'` borrows into its top bit when `0x30`
+/// is subtracted, one above `'9'` carries into it when `0x46` is added (or has it set).
+#[inline(always)]
+fn non_digit_bytes(v: u64) -> u64 {
+    let below = v.wrapping_sub(ZEROS);
+    let above = v.wrapping_add(0x4646_4646_4646_4646);
+    (below | above) & 0x8080_8080_8080_8080
+}
+
 /// Whether all 8 bytes (little-endian in `v`) are ASCII digits: a byte below `'0'` borrows
 /// into its top bit when `0x30` is subtracted, one above `'9'` carries into it when `0x46` is
 /// added.
-#[inline(always)]
+#[cfg(test)]
 fn all_digits(v: u64) -> bool {
-    let below = v.wrapping_sub(0x3030_3030_3030_3030);
-    let above = v.wrapping_add(0x4646_4646_4646_4646);
-    (below | above) & 0x8080_8080_8080_8080 == 0
+    non_digit_bytes(v) == 0
 }
 
 /// The value of 8 ASCII digits, the first in the lowest byte: pairs, then quadruples, then
@@ -163,6 +193,17 @@ mod tests {
                 (fast.to_bits(), n),
                 (want.to_bits(), text.len()),
                 "{text:?}"
+            );
+        }
+        // Followed by a cell, as in a row: the digits are read eight bytes at a time to the
+        // end of the number.
+        for after in [",", ",1", "\n12345678,", " 9999999"] {
+            let row = format!("{text}{after}");
+            let (got, used) = parse_partial(row.as_bytes()).unwrap_or_else(|| panic!("{row:?}"));
+            assert_eq!(used, text.len(), "{row:?} consumed");
+            assert!(
+                got.to_bits() == want.to_bits() || (got.is_nan() && want.is_nan()),
+                "{row:?}: {got:e} != {want:e}"
             );
         }
     }

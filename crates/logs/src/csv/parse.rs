@@ -31,8 +31,6 @@ pub(super) struct RowCursor {
     next: Vec<u8>,
     reserved: bool,
     done: bool,
-    /// Line ends in the source's buffer, when counted.
-    buf_newlines: Option<u64>,
     /// Bytes and lines of a block (the constants; small in tests of block boundaries).
     pub(super) block_bytes: usize,
     pub(super) block_lines: usize,
@@ -46,7 +44,6 @@ impl RowCursor {
             next: Vec::new(),
             reserved: false,
             done: false,
-            buf_newlines: None,
             block_bytes: BLOCK_BYTES,
             block_lines: MAX_BLOCK_LINES,
         }
@@ -54,9 +51,11 @@ impl RowCursor {
 }
 
 /// Reads the next block of data rows (at most [`BLOCK_BYTES`] and [`MAX_BLOCK_LINES`] lines,
-/// cut at a line end) into the layout's slots, appending to `data` and converting the new
-/// rows to SI units; `None` at the end of the input. `size_hint` (bytes of the whole input)
-/// reserves the columns once when `reserve` (a read that keeps every row).
+/// cut at a line end) into the layout's slots after their first `rows_before` rows,
+/// converting the new rows to SI units; `None` at the end of the input. The slot columns may
+/// be longer than the rows they hold (values the next blocks overwrite: see [`ensure_rows`]).
+/// `size_hint` (bytes of the whole input) sizes the columns once when `reserve` (a read that
+/// keeps every row).
 #[allow(clippy::too_many_arguments)]
 pub(super) fn next_rows<R: Read + Send>(
     name: &str,
@@ -67,16 +66,28 @@ pub(super) fn next_rows<R: Read + Send>(
     header_fields: &[HeaderField],
     layout: &Layout,
     data: &mut [Vec<f64>],
+    rows_before: usize,
 ) -> Result<Option<BlockRows>, InputError> {
     let plan = &layout.plan;
-    let rows_before = data.first().map_or(0, Vec::len);
+    // Each value is converted to SI units as it is stored (a product by 1 changes nothing).
+    let factors: Vec<f64> = layout
+        .slot_fields
+        .iter()
+        .map(|&field| {
+            let r = layout.resolved.iter().find(|r| r.field == field);
+            r.expect("slot from a request").unit.to_si_factor()
+        })
+        .collect();
+    let rows = Rows {
+        plan,
+        factors: &factors,
+    };
     loop {
         if cursor.done {
             return Ok(None);
         }
         if source.buf.len() < cursor.block_bytes && !source.eof {
             source.fill(cursor.block_bytes)?;
-            cursor.buf_newlines = None;
         }
         if source.buf.is_empty() {
             cursor.done = true;
@@ -95,7 +106,6 @@ pub(super) fn next_rows<R: Read + Send>(
                 // A line longer than the buffer: read more, up to the limit.
                 let want = (source.buf.len() * 2).min(MAX_LINE_BYTES + 1);
                 source.fill(want)?;
-                cursor.buf_newlines = None;
                 continue;
             }
         };
@@ -110,11 +120,6 @@ pub(super) fn next_rows<R: Read + Send>(
             }
             end = source.buf.len();
         }
-        // The line ends of a buffer were counted while the previous block was parsed.
-        let newlines = match cursor.buf_newlines.take() {
-            Some(n) => n,
-            None => bytecount(&source.buf[..end], b'\n'),
-        };
         let input_done = source.eof;
         let at_eof = input_done && end == source.buf.len();
         // The rest starts the next buffer, which is read while this block is parsed (with
@@ -125,33 +130,32 @@ pub(super) fn next_rows<R: Read + Send>(
             reader, buf, eof, ..
         } = source;
         let block = &buf[..end];
-        if reserve && !cursor.reserved {
+        let reserve_for = if reserve && !cursor.reserved {
             cursor.reserved = true;
-            if let Some(size) = size_hint {
-                let rows_here = bytecount(block, b'\n').max(1) as f64;
-                let estimate = (size as f64 / block.len() as f64 * rows_here * 1.01) as usize;
-                for column in data.iter_mut() {
-                    column.reserve(estimate + 16);
-                }
-            }
-        }
+            size_hint
+        } else {
+            None
+        };
         let (block_bytes, block_lines) = (cursor.block_bytes, cursor.block_lines);
         let next = &mut cursor.next;
         let (parsed, filled) = rayon::join(
             || {
                 parse_in_pieces(
-                    plan,
+                    &rows,
                     block,
-                    newlines,
                     block_lines,
                     data,
                     rows_before,
                     at_eof,
+                    reserve_for,
                 )
             },
             || {
-                let eof = input_done || fill_into(reader, next, block_bytes, name)?;
-                Ok::<_, InputError>((eof, bytecount(next, b'\n')))
+                if input_done {
+                    Ok(true)
+                } else {
+                    fill_into(reader, next, block_bytes, name)
+                }
             },
         );
         let lines_before = cursor.lines;
@@ -162,26 +166,11 @@ pub(super) fn next_rows<R: Read + Send>(
                 return Err(chunk_error(name, line, header_fields, plan, err.kind));
             }
         };
-        let (ended, newlines) = filled?;
-        *eof = ended;
-        cursor.buf_newlines = Some(newlines);
+        *eof = filled?;
         std::mem::swap(buf, &mut cursor.next);
         cursor.lines += out.lines;
         cursor.done = at_eof;
 
-        for (slot, &field) in layout.slot_fields.iter().enumerate() {
-            let r = layout
-                .resolved
-                .iter()
-                .find(|r| r.field == field)
-                .expect("slot from a request");
-            let factor = r.unit.to_si_factor();
-            if factor != 1.0 {
-                data[slot][rows_before..]
-                    .par_iter_mut()
-                    .for_each(|v| *v *= factor);
-            }
-        }
         return Ok(Some(BlockRows {
             rows: out.rows,
             lines: LineMap {
@@ -192,20 +181,74 @@ pub(super) fn next_rows<R: Read + Send>(
     }
 }
 
-/// [`parse_block`] on pieces of at most `max_lines` lines of a block that has `newlines` line
-/// ends: blank lines cost no row, but a piece's row windows are sized by its line ends, so
-/// this bounds their memory whatever the runs of blank lines.
-fn parse_in_pieces(
-    plan: &Plan,
-    block: &[u8],
+/// Grows `column` to at least `rows` values. An empty column gets a fresh zeroed allocation,
+/// which the kernel zeroes page by page when the parsing threads first write them (instead of
+/// one thread writing zeros over all of it first); a column that holds rows grows by an
+/// eighth at least, so a slightly short estimate does not grow it on every block.
+pub(super) fn ensure_rows(column: &mut Vec<f64>, rows: usize) {
+    if column.len() >= rows {
+        return;
+    }
+    if column.is_empty() {
+        *column = vec![0.0; rows];
+    } else {
+        let more = rows.max(column.len() + column.len() / 8);
+        column.resize(more, 0.0);
+    }
+}
+
+/// A block split at line ends into chunks for the threads, with their line ends counted:
+/// the only pass over the block before the parse.
+struct Chunks<'a> {
+    chunks: Vec<&'a [u8]>,
+    /// Rows each chunk can hold: its line ends, plus one for an unterminated last line.
+    capacity: Vec<usize>,
     newlines: u64,
+}
+
+impl<'a> Chunks<'a> {
+    fn of(block: &'a [u8]) -> Self {
+        // Several chunks per thread: the thread that reads the next block meanwhile joins
+        // late, and small chunks even out the end.
+        let n_chunks = (rayon::current_num_threads() * 8).max(1);
+        let chunks = split_at_newlines(block, n_chunks);
+        let counts: Vec<u64> = chunks.par_iter().map(|c| bytecount(c, b'\n')).collect();
+        let capacity = chunks
+            .iter()
+            .zip(&counts)
+            .map(|(c, &n)| n as usize + usize::from(!c.ends_with(b"\n")))
+            .collect();
+        Chunks {
+            chunks,
+            capacity,
+            newlines: counts.iter().sum(),
+        }
+    }
+}
+
+/// [`parse_chunks`] on pieces of at most `max_lines` lines of a block: blank lines cost no
+/// row, but a piece's row windows are sized by its line ends, so this bounds their memory
+/// whatever the runs of blank lines. `reserve_for` (bytes of the whole input) sizes the
+/// columns for the whole input from this block's rows per byte.
+fn parse_in_pieces(
+    rows: &Rows<'_>,
+    block: &[u8],
     max_lines: usize,
     data: &mut [Vec<f64>],
     rows_before: usize,
     at_eof: bool,
+    reserve_for: Option<u64>,
 ) -> Result<ChunkOut, ChunkErr> {
-    if newlines <= max_lines as u64 {
-        return parse_block(plan, block, data, rows_before, at_eof);
+    let chunks = Chunks::of(block);
+    if let Some(size) = reserve_for {
+        let rows_here = chunks.newlines.max(1) as f64;
+        let estimate = (size as f64 / block.len().max(1) as f64 * rows_here * 1.01) as usize;
+        for column in data.iter_mut() {
+            ensure_rows(column, rows_before + estimate + 16);
+        }
+    }
+    if chunks.newlines <= max_lines as u64 {
+        return parse_chunks(rows, &chunks, data, rows_before, at_eof);
     }
     let mut out = ChunkOut {
         rows: 0,
@@ -216,9 +259,9 @@ fn parse_in_pieces(
     while !rest.is_empty() {
         let (piece, tail) = rest.split_at(after_nth_line_end(rest, max_lines));
         rest = tail;
-        let piece_out = parse_block(
-            plan,
-            piece,
+        let piece_out = parse_chunks(
+            rows,
+            &Chunks::of(piece),
             data,
             rows_before + out.rows,
             at_eof && rest.is_empty(),
@@ -261,6 +304,12 @@ fn after_nth_line_end(block: &[u8], n: usize) -> usize {
     block.len()
 }
 
+/// What the row parser needs: the plan, and the factor to SI units of each slot.
+struct Rows<'a> {
+    plan: &'a Plan,
+    factors: &'a [f64],
+}
+
 struct ChunkOut {
     rows: usize,
     lines: u64,
@@ -296,24 +345,21 @@ enum CellProblem {
     NonFinite,
 }
 
-/// Parses one block (whole lines, the last one unterminated only at the end of input) into
-/// the columns, growing them by the rows found. `rows_before` is their current length.
-fn parse_block(
-    plan: &Plan,
-    block: &[u8],
+/// Parses the chunks of a block (whole lines, the last one unterminated only at the end of
+/// input) into the columns after their first `rows_before` rows, growing them as needed.
+fn parse_chunks(
+    rows: &Rows<'_>,
+    chunks: &Chunks<'_>,
     data: &mut [Vec<f64>],
     rows_before: usize,
     at_eof: bool,
 ) -> Result<ChunkOut, ChunkErr> {
-    let n_chunks = (rayon::current_num_threads() * 2).max(1);
-    let chunks = split_at_newlines(block, n_chunks);
-    let capacity: Vec<usize> = chunks
-        .par_iter()
-        .map(|c| bytecount(c, b'\n') as usize + usize::from(!c.ends_with(b"\n")))
-        .collect();
+    let Chunks {
+        chunks, capacity, ..
+    } = chunks;
     let total: usize = capacity.iter().sum();
     for column in data.iter_mut() {
-        column.resize(rows_before + total, 0.0);
+        ensure_rows(column, rows_before + total);
     }
     let mut windows: Vec<Vec<&mut [f64]>> = chunks.iter().map(|_| Vec::new()).collect();
     for column in data.iter_mut() {
@@ -329,7 +375,7 @@ fn parse_block(
         .par_iter()
         .zip(windows.par_iter_mut())
         .enumerate()
-        .map(|(k, (chunk, window))| parse_chunk(plan, chunk, window, at_eof && k == last))
+        .map(|(k, (chunk, window))| parse_chunk(rows, chunk, window, at_eof && k == last))
         .collect();
 
     // Join: line offsets, errors (the first in file order wins), compaction.
@@ -366,9 +412,6 @@ fn parse_block(
             }
         }
     }
-    for column in data.iter_mut() {
-        column.truncate(write);
-    }
     Ok(out)
 }
 
@@ -378,11 +421,12 @@ fn parse_block(
 /// or the line end, so lines are not searched for their end first; a line's end is looked
 /// for only to skip a blank or comment line and to quote a line in an error.
 fn parse_chunk(
-    plan: &Plan,
+    rows: &Rows<'_>,
     chunk: &[u8],
     window: &mut [&mut [f64]],
     at_eof: bool,
 ) -> Result<ChunkOut, ChunkErr> {
+    let (plan, factors) = (rows.plan, rows.factors);
     let delimiter = plan.delimiter;
     let tabs = delimiter != b'\t';
     let is_space = |b: u8| b == b' ' || (tabs && b == b'\t');
@@ -435,15 +479,25 @@ fn parse_chunk(
                     start += 1;
                 }
                 let parsed = number::parse_partial(&chunk[start..]);
-                // The common cell: a number right before the delimiter.
+                // The common cells: a number right before the delimiter, or before the line
+                // end in the last field.
                 if let Some((value, used)) = parsed
-                    && chunk.get(start + used) == Some(&delimiter)
                     && (value.is_finite() || plan.slot_allow[slot as usize])
                 {
-                    window[slot as usize][row] = value;
-                    field += 1;
-                    p = start + used + 1;
-                    continue;
+                    match chunk.get(start + used) {
+                        Some(&b) if b == delimiter => {
+                            window[slot as usize][row] = value * factors[slot as usize];
+                            field += 1;
+                            p = start + used + 1;
+                            continue;
+                        }
+                        Some(b'\n') if field + 1 == plan.n_fields => {
+                            window[slot as usize][row] = value * factors[slot as usize];
+                            field += 1;
+                            break start + used + 1;
+                        }
+                        _ => {}
+                    }
                 }
                 let mut after = parsed.map_or(start, |(_, used)| start + used);
                 while after < n && is_space(chunk[after]) {
@@ -481,7 +535,8 @@ fn parse_chunk(
                     };
                     return Err(cell_err(line_index, field, problem, text, line));
                 }
-                window[slot as usize][row] = parsed.map_or(f64::NAN, |(value, _)| value);
+                window[slot as usize][row] =
+                    parsed.map_or(f64::NAN, |(value, _)| value) * factors[slot as usize];
                 stop = after;
             }
             field += 1;

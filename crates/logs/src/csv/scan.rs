@@ -7,7 +7,7 @@ use crate::csv::error::{InputError, Location};
 
 /// Lines before each data row beyond one line per row: `(row, extra)` where `extra` is the
 /// count of blank and comment lines before `row` since the data began.
-pub(super) struct LineMap {
+pub(crate) struct LineMap {
     /// Lines up to and including the header.
     pub(super) base: u64,
     pub(super) skips: Vec<(usize, u64)>,

@@ -60,30 +60,18 @@ impl TimeColumn {
         }
     }
 
-    /// Checks and repairs the rows buffered in `data` (slot columns; `lines` places them in
-    /// the file) and returns their stamps, the data slots repaired in place; `None` when the
+    /// Checks and repairs the rows buffered in `data` (slot columns; `rows` places them in
+    /// the input) and returns their stamps, the data slots repaired in place; `None` when the
     /// nominal step needs more rows first (they stay in `data`). `eof`: no rows follow.
     pub(super) fn step(
         &mut self,
         name: &str,
         data: &mut [Vec<f64>],
-        lines: &LineMap,
+        rows: &RowLocator<'_>,
         eof: bool,
     ) -> Result<Option<Vec<f64>>, InputError> {
         let (field, header, tolerance) = (self.field, self.header.clone(), self.tolerance_percent);
-        let place = |r: Refused| time_error(name, r, field, &header, tolerance);
-        self.step_placed(name, data, lines, eof, &place)
-    }
-
-    /// [`TimeColumn::step`] with the refused defects turned into messages by `place`.
-    fn step_placed(
-        &mut self,
-        name: &str,
-        data: &mut [Vec<f64>],
-        lines: &LineMap,
-        eof: bool,
-        place: &dyn Fn(Refused) -> InputError,
-    ) -> Result<Option<Vec<f64>>, InputError> {
+        let place = |r: Refused| refused_error(name, rows, field, &header, tolerance, r);
         let mut times = if self.shared {
             data[self.slot].clone()
         } else {
@@ -98,7 +86,7 @@ impl TimeColumn {
             check_unitless_time(name, self.field, &self.header, &times)?;
         }
         let start = self.check.report().rows_read;
-        let line = |row: usize| lines.line_of_row(row - start);
+        let line = |row: usize| rows.number(row - start);
         let checked = self.check.check_rows(&times, &others, self.checked, &line);
         checked.map_err(place)?;
         self.checked = times.len();
@@ -133,34 +121,62 @@ impl TimeColumn {
         self.check.will_refuse()
     }
 
-    /// The report of the whole log, or the defect the policy refuses.
-    pub(super) fn finish(self, name: &str) -> Result<TimeReport, InputError> {
-        let (field, header, tolerance) = (self.field, self.header.clone(), self.tolerance_percent);
-        self.finish_placed(&|r| time_error(name, r, field, &header, tolerance))
-    }
-
-    /// [`TimeColumn::finish`] with the refused defect turned into a message by `place`.
-    fn finish_placed(
+    /// The report of the whole log, or the defect the policy refuses (placed by `rows`).
+    pub(super) fn finish(
         self,
-        place: &dyn Fn(Refused) -> InputError,
+        name: &str,
+        rows: &RowLocator<'_>,
     ) -> Result<TimeReport, InputError> {
+        let (field, tolerance) = (self.field, self.tolerance_percent);
+        let place = |r| refused_error(name, rows, field, &self.header, tolerance, r);
         let mut report = self.check.finish().map_err(place)?;
         report.source = self.header;
         Ok(report)
     }
 }
 
-/// Where a row of a table that is not a CSV (a columnar file) is, for the time checks: the
-/// location of one of its cells in messages.
-pub(crate) struct RowPlaces<'a> {
-    /// The cell of row `row` (0-based, as read) in field `field` (0-based) headed `header`.
-    pub(crate) cell: &'a dyn Fn(usize, usize, &str) -> Location,
+/// The message for a time defect refused in field `field` (0-based) headed `header`.
+fn refused_error(
+    name: &str,
+    rows: &RowLocator<'_>,
+    field: usize,
+    header: &str,
+    tolerance_percent: f64,
+    refused: Refused,
+) -> InputError {
+    let at = |row: usize| match rows {
+        RowLocator::Lines(_) => Location::cell(name, refused.line, field + 1, header),
+        RowLocator::Rows(cell) => cell(row, field, header),
+    };
+    time_defect_error(name, &at, tolerance_percent, refused.defect)
+}
+
+/// Where the rows of a read are, for the time checks: the number the report gives a row, and
+/// the cell a message names.
+pub(crate) enum RowLocator<'a> {
+    /// The rows buffered from a CSV: numbered by their file lines; a defect is placed at the
+    /// line its row had when it was seen (a streamed read reports some defects at the end).
+    Lines(&'a LineMap),
+    /// The rows of a table decoded whole (a columnar file): numbered 1, 2, ... in the report;
+    /// `cell(row, field, header)` places row `row` (0-based, as read) of field `field`
+    /// (0-based) headed `header` in messages.
+    Rows(&'a dyn Fn(usize, usize, &str) -> Location),
+}
+
+impl RowLocator<'_> {
+    /// The report's number of row `row` of the buffer: its line, or `row + 1`.
+    fn number(&self, row: usize) -> u64 {
+        match self {
+            RowLocator::Lines(lines) => lines.line_of_row(row),
+            RowLocator::Rows(_) => row as u64 + 1,
+        }
+    }
 }
 
 /// The time base of a table already decoded into the layout's slots (`data`, `rows` long;
 /// a columnar file): the same checks and repairs as a CSV's, run over the one buffer, the
-/// rows numbered 1, 2, ... in the report and placed by `places` in messages. Without a time
-/// request, uniform samples at the stated rate.
+/// rows placed by `places` ([`RowLocator::Rows`]). Without a time request, uniform samples at
+/// the stated rate.
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn time_base_of(
     name: &str,
@@ -169,7 +185,7 @@ pub(crate) fn time_base_of(
     layout: &Layout,
     data: &mut [Vec<f64>],
     rows: usize,
-    places: &RowPlaces<'_>,
+    places: &RowLocator<'_>,
     n_columns: usize,
     time_request: Option<&ColumnRequest>,
 ) -> Result<(TimeAxis, TimeReport), InputError> {
@@ -192,37 +208,11 @@ pub(crate) fn time_base_of(
         return Ok((time, report));
     };
     let mut column = TimeColumn::new(options, header_fields, layout, n_columns, time_request);
-    let (field, header, tolerance) = (
-        column.field,
-        column.header.clone(),
-        column.tolerance_percent,
-    );
-    // No header line and no skipped lines: row `i` is "line" `i + 1`.
-    let lines = LineMap {
-        base: 0,
-        skips: Vec::new(),
-    };
-    let place = |r: Refused| {
-        let row = r.line.saturating_sub(1) as usize;
-        let at = |_row: usize| (places.cell)(row, field, &header);
-        time_defect_error(name, &at, tolerance, r.defect)
-    };
     let times = column
-        .step_placed(name, data, &lines, true, &place)?
+        .step(name, data, places, true)?
         .expect("the last buffer is always checked");
-    let report = column.finish_placed(&place)?;
+    let report = column.finish(name, places)?;
     Ok((TimeAxis::Stamps(times), report))
-}
-
-fn time_error(
-    name: &str,
-    refused: Refused,
-    field: usize,
-    header: &str,
-    tolerance_percent: f64,
-) -> InputError {
-    let at = |_row: usize| Location::cell(name, refused.line, field + 1, header);
-    time_defect_error(name, &at, tolerance_percent, refused.defect)
 }
 
 /// The error for a time defect that the policy refuses; `at` places a row (0-based, as read)

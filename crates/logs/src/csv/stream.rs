@@ -19,7 +19,7 @@ use super::header::{HeaderField, Layout};
 use super::options::{Column, ColumnRequest, ReadOptions, STREAM_LOOKAHEAD_ROWS, TimeAxis};
 use super::parse::{self, RowCursor};
 use super::scan::{Blocks, LineMap};
-use super::stamps::TimeColumn;
+use super::stamps::{RowLocator, TimeColumn};
 use crate::csv::error::{InputError, Location};
 use crate::csv::time::TimeReport;
 
@@ -76,8 +76,10 @@ pub struct TableBlocks<'p, R> {
     /// Hold every row back until the end (the whole-table read).
     keep_all: bool,
     lookahead_rows: usize,
-    /// Rows buffered, one column per slot of the layout, and their lines.
+    /// Rows buffered, one column per slot of the layout (each at least `pending_rows` long:
+    /// room for the next block), and their lines.
     pending: Vec<Vec<f64>>,
+    pending_rows: usize,
     lines: LineMap,
     rows_read: usize,
     rows_out: usize,
@@ -107,21 +109,7 @@ impl<'p, R: Read + Send> TableBlocks<'p, R> {
             requests.iter().chain(time_request.iter()).cloned(),
             &options,
         )?;
-        let columns = layout
-            .resolved
-            .iter()
-            .take(requests.len())
-            .map(|r| {
-                let field = &fields[r.field];
-                Column {
-                    name: field.name.clone(),
-                    header: field.header.clone(),
-                    unit: r.unit,
-                    quantity: r.quantity,
-                    values: Vec::new(),
-                }
-            })
-            .collect();
+        let columns = super::column_heads(&fields, &layout, requests.len());
         let time = time_request
             .as_ref()
             .map(|t| TimeColumn::new(&options, &fields, &layout, requests.len(), t));
@@ -141,6 +129,7 @@ impl<'p, R: Read + Send> TableBlocks<'p, R> {
             keep_all,
             lookahead_rows: STREAM_LOOKAHEAD_ROWS,
             pending: vec![Vec::new(); slots],
+            pending_rows: 0,
             lines: LineMap {
                 base: consumed_lines,
                 skips: Vec::new(),
@@ -205,23 +194,20 @@ impl<'p, R: Read + Send> TableBlocks<'p, R> {
                 &self.fields,
                 &self.layout,
                 &mut self.pending,
+                self.pending_rows,
             )?;
-            let buffered = self.pending.first().map_or(0, Vec::len);
             let eof = match block {
                 Some(block) => {
-                    let before = buffered - block.rows;
+                    append_lines(&mut self.lines, self.pending_rows, block.lines);
+                    self.pending_rows += block.rows;
                     self.rows_read += block.rows;
-                    append_lines(&mut self.lines, before, block.lines);
                     false
                 }
                 None => true,
             };
-            let buffered = if self.layout.slot_fields.is_empty() {
-                // No column at all (a rate-only read of nothing): count the rows.
-                self.rows_read - self.rows_out
-            } else {
-                buffered
-            };
+            // Rows are counted, not measured by the columns (longer: room for the next block;
+            // none at all in a rate-only read of no column).
+            let buffered = self.pending_rows;
             if eof {
                 self.done = true;
                 if self.rows_read == 0 {
@@ -252,9 +238,18 @@ impl<'p, R: Read + Send> TableBlocks<'p, R> {
 
     /// The buffered rows as a block, checked and repaired; `None` when none can go out yet.
     fn take_block(&mut self, buffered: usize, eof: bool) -> Result<Option<TableBlock>, InputError> {
+        for c in self.pending.iter_mut() {
+            c.truncate(self.pending_rows);
+        }
         let time = match &mut self.time {
             Some(t) => {
-                let Some(stamps) = t.step(&self.name, &mut self.pending, &self.lines, eof)? else {
+                let Some(stamps) = t.step(
+                    &self.name,
+                    &mut self.pending,
+                    &RowLocator::Lines(&self.lines),
+                    eof,
+                )?
+                else {
                     return Ok(None);
                 };
                 if t.will_refuse() {
@@ -269,16 +264,10 @@ impl<'p, R: Read + Send> TableBlocks<'p, R> {
                 samples: buffered,
             },
         };
-        let slot_of_request = &self.layout.slot_of_request[..self.n_columns];
-        let mut columns = Vec::with_capacity(self.n_columns);
-        for (i, &slot) in slot_of_request.iter().enumerate() {
-            let values = if slot_of_request[i + 1..].contains(&slot) {
-                self.pending[slot].clone()
-            } else {
-                std::mem::take(&mut self.pending[slot])
-            };
-            columns.push(values);
-        }
+        let columns = super::take_slots(
+            &mut self.pending,
+            &self.layout.slot_of_request[..self.n_columns],
+        );
         self.clear_pending();
         let block = TableBlock {
             first_row: self.rows_out,
@@ -294,12 +283,13 @@ impl<'p, R: Read + Send> TableBlocks<'p, R> {
             // A streamed read hands its columns out; the whole-table read ends here.
             *c = Vec::new();
         }
+        self.pending_rows = 0;
         self.lines.skips.clear();
     }
 
     fn finish(&mut self) -> Result<(), InputError> {
         let report = match self.time.take() {
-            Some(t) => t.finish(&self.name)?,
+            Some(t) => t.finish(&self.name, &RowLocator::Lines(&self.lines))?,
             None => {
                 let rate_hz = self.options.rate_hz.expect("checked when opened");
                 TimeReport {
@@ -438,6 +428,57 @@ mod tests {
                 }
             }
             assert!(whole.time_report.duplicates > 30 && whole.time_report.gaps > 30);
+        }
+    }
+
+    #[test]
+    fn whole_reads_of_any_block_size_hold_the_cells_in_si_units() {
+        // The reference: every data line split at commas, each cell parsed by the standard
+        // library, degrees converted with the one factor.
+        let text = log(700);
+        let mut want: [Vec<f64>; 2] = [Vec::new(), Vec::new()];
+        for line in text.lines().skip(2) {
+            let line = line.trim_end_matches('\r');
+            if line.trim().is_empty() || line.starts_with('#') {
+                continue;
+            }
+            let cells: Vec<&str> = line.split(',').collect();
+            want[0].push(cells[1].parse::<f64>().unwrap() * gyroaid_core::units::RAD_PER_DEG);
+            want[1].push(cells[3].parse().unwrap());
+        }
+        let options = ReadOptions {
+            time: crate::csv::TimeSource::RateOnly,
+            rate_hz: Some(100.0),
+            ..ReadOptions::default()
+        };
+        for (bytes, lines) in [
+            (64, 1),
+            (97, 3),
+            (300, 7),
+            (4096, 1 << 20),
+            (1 << 20, 1 << 20),
+        ] {
+            // The size hint sizes the columns from the first block, short for small blocks of
+            // the first lines: the columns grow as the rows come.
+            let reader = CsvReader::new(
+                "log.csv",
+                text.as_bytes(),
+                Some(text.len() as u64),
+                &options,
+            )
+            .unwrap();
+            let blocks = reader
+                .blocks_with(&requests(), true)
+                .unwrap()
+                .with_limits(bytes, lines, 1000);
+            let table = super::super::collect(blocks).unwrap();
+            assert_eq!(table.time_report.rows_read, want[0].len());
+            for (column, want) in table.columns.iter().zip([&want[0], &want[1], &want[0]]) {
+                assert_eq!(column.values.len(), want.len(), "{bytes} bytes");
+                for (a, b) in column.values.iter().zip(want.iter()) {
+                    assert!(a.to_bits() == b.to_bits(), "{a} {b}, {bytes} bytes");
+                }
+            }
         }
     }
 
