@@ -48,7 +48,7 @@ mod blackbox;
 pub mod columnar;
 pub mod csv;
 mod error;
-mod select;
+pub mod select;
 mod ulog;
 mod unit;
 

@@ -3,6 +3,43 @@
 //! A request names a field exactly (`gyro_rad[0]`, `rcCommand[3]`), a range of array elements
 //! with both ends included (`gyroADC[0..2]`), or a whole array by its base name (`gyroUnfilt`,
 //! `motor`, or `motor[..]`), which takes its elements in index order.
+//!
+//! [`resolve`] is the one place these spellings are decided: the flight-log readers resolve
+//! their fields with it, and [`expand`] puts the same rules in front of the CSV and columnar
+//! readers, whose column requests name single columns.
+
+use crate::csv::units::{UnitSuffix, split_name_unit};
+
+/// The columns `spec` stands for among `names` (a log's column names, without units), as
+/// column specs: `spec` itself when a column has that name; else the elements of a range
+/// (`gyroADC[0..2]`) or of a whole array (`gyroADC`, `gyroADC[..]`) in index order, each
+/// carrying the unit `spec` states (`gyroADC[deg/s]` gives `gyroADC[0][deg/s]`, ...); else
+/// `spec` as given, a range written out element by element, so that the reader names the
+/// column that is missing beside the ones there are.
+pub fn expand(spec: &str, names: &[&str]) -> Vec<String> {
+    let text = spec.trim();
+    let split = split_name_unit(text);
+    // A unit the reader knows is kept apart; `[0..2]` or `[..]` in last place is no unit.
+    let (name, unit) = match split.unit {
+        UnitSuffix::Known(_) => (split.name.as_str(), &text[split.name.len()..]),
+        _ => (text, ""),
+    };
+    if names.contains(&name) {
+        return vec![spec.to_string()];
+    }
+    match resolve(name, names) {
+        Ok(ix) => ix
+            .into_iter()
+            .map(|i| format!("{}{unit}", names[i]))
+            .collect(),
+        Err(_) => match split_range(name) {
+            Some((base, Some((lo, hi)))) if hi - lo < 1024 => {
+                (lo..=hi).map(|k| format!("{base}[{k}]{unit}")).collect()
+            }
+            _ => vec![spec.to_string()],
+        },
+    }
+}
 
 /// Resolves `spec` against the field names of one topic (in their order), giving indexes into
 /// `names`. `Err` carries the name that is missing (the spec itself, or the first missing element
@@ -108,6 +145,32 @@ mod tests {
             Err("gyroADC[2..0]".into())
         );
         assert_eq!(resolve("esc", &NAMES), Err("esc".into()));
+    }
+
+    #[test]
+    fn expand_follows_resolve_and_keeps_the_unit() {
+        let e = |spec: &str| expand(spec, &NAMES);
+        assert_eq!(e("gyroADC"), ["gyroADC[0]", "gyroADC[1]", "gyroADC[2]"]);
+        assert_eq!(
+            e("gyroADC[deg/s]"),
+            [
+                "gyroADC[0][deg/s]",
+                "gyroADC[1][deg/s]",
+                "gyroADC[2][deg/s]"
+            ]
+        );
+        assert_eq!(
+            e("gyroADC[1..2][rad/s]"),
+            ["gyroADC[1][rad/s]", "gyroADC[2][rad/s]"]
+        );
+        assert_eq!(e("motor[..]"), ["motor[0]", "motor[1]"]);
+        assert_eq!(e("gyroADC[1]"), ["gyroADC[1]"]);
+        assert_eq!(e("time[us]"), ["time[us]"]);
+        // Missing: as given, a range element by element, so the reader names what is missing.
+        assert_eq!(e("gyro"), ["gyro"]);
+        assert_eq!(e("accSmooth[0..1]"), ["accSmooth[0]", "accSmooth[1]"]);
+        // A column named like an array's base wins over the array.
+        assert_eq!(expand("gyro", &["gyro", "gyro[0]"]), ["gyro"]);
     }
 
     #[test]

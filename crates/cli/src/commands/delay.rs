@@ -104,7 +104,7 @@ pub fn run(args: &Args, ctx: &Context) -> anyhow::Result<()> {
     let progress = ctx.progress();
     let mut table = args
         .input
-        .read_rates_with(&args.log, &names, true, progress.as_ref())?;
+        .read_rates_with(&args.log, &names, true, 1, progress.as_ref())?;
     drop(progress);
     let fs = table.sample_rate_hz;
     if let Some(note) = keep_longest_finite_run(&mut table)? {

@@ -220,9 +220,14 @@ pub fn run(args: &Args, ctx: &Context) -> anyhow::Result<()> {
         DataKind::Rate => Quantity::AngularRate,
         _ => Quantity::Any,
     };
-    let table =
-        args.input
-            .read_columns(&args.log, &args.columns, quantity, true, progress.as_ref())?;
+    let table = args.input.read_columns(
+        &args.log,
+        &args.columns,
+        quantity,
+        true,
+        0,
+        progress.as_ref(),
+    )?;
     let config = config(args, &table, band, taus)?;
     let records: Vec<NamedRecord<'_>> = table
         .columns

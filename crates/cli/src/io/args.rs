@@ -66,6 +66,7 @@ impl ReadArgs {
         FlightChoice {
             topic: self.topic.clone(),
             log_index: self.log_index,
+            platform_time: false,
         }
     }
 

@@ -5,8 +5,10 @@
 //! sees one kind of [`Table`] whatever the log.
 
 use std::fs::File;
-use std::io::Read as _;
+use std::io::{BufReader, Read};
 use std::path::Path;
+
+use flate2::read::MultiGzDecoder;
 
 use gyroaid_analysis::progress::Progress;
 use gyroaid_logs::csv::time::regularize;
@@ -20,8 +22,13 @@ use gyroaid_logs::{Format, Log, Request, Scaling};
 use super::exit::UsageError;
 
 /// How many bytes of a file are looked at to tell its format: a blackbox start line may follow
-/// other data in a flash dump, so more than the first line.
-const SNIFF_BYTES: u64 = 1 << 20;
+/// other data in a flash dump, so more than the first line. For a gzip file, as many bytes of
+/// what it decompresses to.
+pub const SNIFF_BYTES: u64 = 1 << 20;
+
+/// The most a flight log (decompressed, or read from standard input) may hold: the readers
+/// take a log into memory whole, and a gzip file can decompress to far more than it holds.
+pub const MAX_IN_MEMORY_BYTES: u64 = 2 << 30;
 
 /// Which log of a file and which topic (`--log-index`, `--topic`).
 #[derive(Clone, Debug, Default, PartialEq, Eq)]
@@ -30,19 +37,75 @@ pub struct FlightChoice {
     pub topic: Option<String>,
     /// The log of a multi-log blackbox file, from 0.
     pub log_index: usize,
+    /// The reader options' time column came from a platform file's `[log] time_column`, which
+    /// names a CSV column: a flight log, timed by its format, passes over it (a `--time` given
+    /// on the command line is refused instead).
+    pub platform_time: bool,
 }
 
-/// The format of the file at `path` by its first bytes: `Some` for a ULog or blackbox log,
-/// `None` for anything else (CSV, gzip). A file that cannot be opened is `None` too: the CSV
-/// reader then reports it with its usual message.
-pub fn sniff(path: &Path) -> Option<Format> {
+impl FlightChoice {
+    /// Whether `--topic` or `--log-index` chose anything (they apply to flight logs only).
+    pub fn is_chosen(&self) -> bool {
+        self.topic.is_some() || self.log_index != 0
+    }
+}
+
+/// Whether `head` starts with the gzip magic bytes.
+pub fn is_gzip(head: &[u8]) -> bool {
+    head.starts_with(&[0x1f, 0x8b])
+}
+
+/// Up to [`SNIFF_BYTES`] of `reader`; a read error ends the head early (the reader that reads
+/// the whole input then reports it).
+pub fn read_head(reader: impl Read) -> Vec<u8> {
     let mut head = Vec::new();
-    File::open(path)
-        .ok()?
-        .take(SNIFF_BYTES)
-        .read_to_end(&mut head)
-        .ok()?;
+    let mut reader = reader.take(SNIFF_BYTES);
+    loop {
+        let mut buf = [0u8; 64 * 1024];
+        match reader.read(&mut buf) {
+            Ok(0) | Err(_) => return head,
+            Ok(n) => head.extend_from_slice(&buf[..n]),
+        }
+    }
+}
+
+/// The format of the file at `path` by its first bytes, or by the first bytes it decompresses
+/// to when it is gzip: `Some` for a ULog or blackbox log, `None` for anything else (CSV). A
+/// file that cannot be opened is `None` too: the CSV reader then reports it with its usual
+/// message.
+pub fn sniff(path: &Path) -> Option<Format> {
+    let head = read_head(File::open(path).ok()?);
+    if is_gzip(&head) {
+        return gyroaid_logs::detect(&read_head(MultiGzDecoder::new(&head[..])));
+    }
     gyroaid_logs::detect(&head)
+}
+
+/// Reads `reader` whole into memory, at most [`MAX_IN_MEMORY_BYTES`]; `name` and `what` ("the
+/// gzip stream", "standard input") name it in messages, which for a damaged gzip stream say how
+/// far it decompressed. Nothing is kept from a stream that fails.
+pub fn read_bounded(
+    name: &Path,
+    what: &str,
+    reader: impl Read,
+) -> Result<Vec<u8>, gyroaid_logs::Error> {
+    let mut bytes = Vec::new();
+    let read = reader.take(MAX_IN_MEMORY_BYTES + 1).read_to_end(&mut bytes);
+    let reason = match read {
+        Ok(_) if bytes.len() as u64 > MAX_IN_MEMORY_BYTES => format!(
+            "{what} holds more than {} GiB; a flight log is read into memory whole, and gyroaid reads at most that much",
+            MAX_IN_MEMORY_BYTES >> 30
+        ),
+        Ok(_) => return Ok(bytes),
+        Err(e) => format!(
+            "{what} stops here ({e}; the offset counts its content, decompressed): it is damaged or cut short, and nothing was read from it"
+        ),
+    };
+    Err(gyroaid_logs::Error::Malformed {
+        path: name.into(),
+        offset: bytes.len() as u64,
+        reason,
+    })
 }
 
 /// A flight-controller log, opened; the topics and fields are read on [`FlightLog::read`].
@@ -54,25 +117,40 @@ pub struct FlightLog {
 }
 
 impl FlightLog {
-    /// Opens the log at `path` (read into memory whole, as the readers need), reporting its
-    /// bytes to `progress`.
+    /// Opens the log at `path` (read into memory whole, as the readers need; decompressed
+    /// first when it is gzip), reporting its bytes to `progress`.
     pub fn open(
         path: &Path,
         choice: &FlightChoice,
         options: &ReadOptions,
         progress: &dyn Progress,
     ) -> anyhow::Result<FlightLog> {
-        let name = path.display().to_string();
-        if options.time != TimeSource::Auto || !options.has_header {
-            return Err(UsageError(format!(
-                "{name}: a {} log carries its own time stamps and field names; --time, --ignore-time and --no-header apply to CSV",
-                sniff(path).map_or("flight-controller", Format::name)
-            ))
-            .into());
-        }
+        let options = &check_options(&path.display().to_string(), options, choice, sniff(path))?;
         let size = std::fs::metadata(path).map(|m| m.len()).unwrap_or(0);
-        progress.start(size, &format!("reading {name}"));
-        let log = gyroaid_logs::open(path);
+        progress.start(size, &format!("reading {}", path.display()));
+        let log = (|| {
+            let mut file = File::open(path).map_err(|source| gyroaid_logs::Error::Io {
+                path: path.into(),
+                source,
+            })?;
+            let mut magic = [0u8; 2];
+            let n = file.read(&mut magic).unwrap_or(0);
+            drop(file);
+            if is_gzip(&magic[..n]) {
+                let file = File::open(path).map_err(|source| gyroaid_logs::Error::Io {
+                    path: path.into(),
+                    source,
+                })?;
+                let bytes = read_bounded(
+                    path,
+                    "the gzip stream",
+                    MultiGzDecoder::new(BufReader::new(file)),
+                )?;
+                gyroaid_logs::from_bytes(path, bytes)
+            } else {
+                gyroaid_logs::open(path)
+            }
+        })();
         progress.advance(size);
         progress.finish();
         Ok(FlightLog {
@@ -80,6 +158,44 @@ impl FlightLog {
             choice: choice.clone(),
             options: options.clone(),
         })
+    }
+
+    /// Opens a log already in memory (read from standard input); `name` names it in messages.
+    pub fn from_bytes(
+        name: &str,
+        bytes: Vec<u8>,
+        choice: &FlightChoice,
+        options: &ReadOptions,
+    ) -> anyhow::Result<FlightLog> {
+        let options = &check_options(name, options, choice, gyroaid_logs::detect(&bytes))?;
+        Ok(FlightLog {
+            log: gyroaid_logs::from_bytes(name, bytes)?,
+            choice: choice.clone(),
+            options: options.clone(),
+        })
+    }
+
+    /// The field names of the chosen topic (`--topic`), or of every topic when none is
+    /// chosen, in log order, each once: what a column spec is resolved against
+    /// ([`gyroaid_logs::select::expand`]).
+    pub fn field_names(&self) -> Vec<String> {
+        let Ok(topics) = self.log.topics(self.choice.log_index) else {
+            return Vec::new();
+        };
+        let mut names: Vec<String> = Vec::new();
+        for t in topics.iter().filter(|t| {
+            self.choice
+                .topic
+                .as_ref()
+                .is_none_or(|c| *c == t.id() || *c == t.name)
+        }) {
+            for f in &t.fields {
+                if !names.contains(&f.name) {
+                    names.push(f.name.clone());
+                }
+            }
+        }
+        names
     }
 
     /// Whether the log has the field `request` names (in the chosen topic, or in any).
@@ -217,7 +333,10 @@ impl FlightLog {
                     let values = c.values.iter().map(|&v| unit.to_si(v)).collect();
                     (unit, values)
                 }
-                None if request.quantity == Quantity::Dimensionless => (Unit::One, c.values),
+                // `Any` (a throttle column) takes the numbers as logged, in their own unit.
+                None if matches!(request.quantity, Quantity::Dimensionless | Quantity::Any) => {
+                    (Unit::One, c.values)
+                }
                 _ => {
                     return Err(InputError::BadOption {
                         at: at(),
@@ -256,4 +375,26 @@ impl FlightLog {
             values,
         })
     }
+}
+
+/// A flight log carries its own time stamps and field names: the CSV-only flags are refused,
+/// a platform file's time column passed over.
+fn check_options(
+    name: &str,
+    options: &ReadOptions,
+    choice: &FlightChoice,
+    format: Option<Format>,
+) -> anyhow::Result<ReadOptions> {
+    let mut options = options.clone();
+    if choice.platform_time && matches!(options.time, TimeSource::Column(_)) {
+        options.time = TimeSource::Auto;
+    }
+    if options.time != TimeSource::Auto || !options.has_header {
+        return Err(UsageError(format!(
+            "{name}: a {} log carries its own time stamps and field names; --time, --ignore-time and --no-header apply to CSV",
+            format.map_or("flight-controller", Format::name)
+        ))
+        .into());
+    }
+    Ok(options)
 }

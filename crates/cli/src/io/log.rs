@@ -20,9 +20,11 @@ use gyroaid_logs::csv::{
 
 use super::args::{ReadArgs, WindowArgs};
 use super::exit::UsageError;
-use super::flight::{FlightChoice, FlightLog, sniff};
+use super::flight::{FlightChoice, FlightLog, is_gzip, read_bounded, read_head, sniff};
 use super::platform::platform_at_rate;
 use super::target::note_input;
+use flate2::read::MultiGzDecoder;
+use gyroaid_logs::csv::units::split_name_unit;
 
 /// A log opened by its content (the one entry every command reads through): a PX4 ULog or
 /// blackbox log ([`super::flight`]), else CSV (plain or gzip), its header read.
@@ -41,6 +43,8 @@ pub enum OpenLog<'p> {
 pub struct ColumnarLog<'p> {
     reader: gyroaid_logs::columnar::ColumnarReader,
     progress: &'p dyn Progress,
+    /// The temporary copy read, for standard input or a gzip file; removed with the log.
+    _spool: Option<Spool>,
 }
 
 impl OpenLog<'_> {
@@ -54,8 +58,27 @@ impl OpenLog<'_> {
         }
     }
 
-    /// Reads the requested columns, one column per request.
+    /// The log's column names without units (a flight log: the fields of the chosen topic,
+    /// or of every topic), which column specs are resolved against ([`expand_columns`]).
+    pub fn column_names(&self) -> Vec<String> {
+        let bare = |h: &str| split_name_unit(h).name;
+        match self {
+            OpenLog::Csv(t) => t.headers().map(bare).collect(),
+            OpenLog::Flight(f) => f.field_names(),
+            #[cfg(feature = "columnar")]
+            OpenLog::Columnar(c) => c.reader.headers().map(bare).collect(),
+        }
+    }
+
+    /// Reads the requested columns, one column per request: a request naming a whole array
+    /// or a range (`gyroADC`) is refused, naming its elements, in every format.
     pub fn read(self, requests: &[ColumnRequest]) -> anyhow::Result<Table> {
+        if !matches!(self, OpenLog::Flight(_)) {
+            let names = self.column_names();
+            for r in requests.iter().filter(|r| !self.has_column(r)) {
+                single_column(r, &names)?;
+            }
+        }
         match self {
             OpenLog::Csv(t) => Ok(t.read(requests)?),
             OpenLog::Flight(f) => f.read(requests, false),
@@ -65,51 +88,246 @@ impl OpenLog<'_> {
     }
 }
 
-/// Opens `input` by its content: a file starting with the ULog magic bytes or holding the
-/// blackbox start line is a flight-controller log (`choice` picks the log and topic); one
-/// starting with `PAR1`, `ARROW1`, an Arrow stream's schema message or `\x93NUMPY` a columnar
-/// log (feature `columnar`); anything else, and standard input, is CSV (gzip by extension or
-/// magic bytes).
+/// The columns `specs` stand for in a log with these column names, each spec through
+/// [`gyroaid_logs::select::expand`] (the one resolution of a bare array name, `gyroADC` or
+/// `gyro_rad`, and of a range, `gyroADC[0..2]`, for every format); the first `singles` specs
+/// must stand for one column each (`delay --reference`).
+pub fn expand_columns(
+    specs: &[String],
+    names: &[String],
+    singles: usize,
+) -> Result<Vec<String>, UsageError> {
+    let names: Vec<&str> = names.iter().map(String::as_str).collect();
+    let mut out = Vec::new();
+    for (i, spec) in specs.iter().enumerate() {
+        let columns = gyroaid_logs::select::expand(spec, &names);
+        if i < singles && columns.len() > 1 {
+            return Err(many_columns(spec, &columns));
+        }
+        out.extend(columns);
+    }
+    Ok(out)
+}
+
+/// A request that must name one column, checked against the log's names: a bare array name
+/// or a range that stands for several is an error naming them.
+fn single_column(request: &ColumnRequest, names: &[String]) -> Result<(), UsageError> {
+    let names: Vec<&str> = names.iter().map(String::as_str).collect();
+    let columns = gyroaid_logs::select::expand(&request.spec, &names);
+    if columns.len() > 1 {
+        return Err(many_columns(&request.spec, &columns));
+    }
+    Ok(())
+}
+
+fn many_columns(spec: &str, columns: &[String]) -> UsageError {
+    UsageError(format!(
+        "{spec:?} names {} columns ({}); this takes one column: name one, e.g. {:?}",
+        columns.len(),
+        columns.join(", "),
+        columns[0]
+    ))
+}
+
+/// Opens `input` by its content: a file (or the stream it decompresses to, when gzip) starting
+/// with the ULog magic bytes or holding the blackbox start line is a flight-controller log
+/// (`choice` picks the log and topic); one starting with `PAR1`, `ARROW1`, an Arrow stream's
+/// schema message or `\x93NUMPY` a columnar log (feature `columnar`); anything else is CSV.
+/// Standard input and pipes (FIFOs) are told the same way from their first [`super::flight::SNIFF_BYTES`]: a flight log is then read
+/// into memory (at most [`super::flight::MAX_IN_MEMORY_BYTES`]), a columnar log copied to a temporary file (at
+/// most [`MAX_SPOOL_BYTES`]; removed when the log is, and on a signal), CSV read as it
+/// streams.
 pub fn open_log<'p>(
     input: &Input,
     options: &ReadOptions,
     choice: &FlightChoice,
     progress: &'p dyn Progress,
 ) -> anyhow::Result<OpenLog<'p>> {
-    #[cfg(feature = "columnar")]
-    if let Input::Path(path) = input
-        && let Some(format) = gyroaid_logs::columnar::sniff(path)
-    {
-        if *choice != FlightChoice::default() {
+    let name = input.display_name();
+    let not_flight = |kind: &str| -> anyhow::Result<()> {
+        if choice.is_chosen() {
             return Err(UsageError(format!(
-                "{}: --topic and --log-index choose within a PX4 ULog or blackbox log; this input is {}",
-                input.display_name(),
-                format.name()
+                "{name}: --topic and --log-index choose within a PX4 ULog or blackbox log; this input is {kind}"
             ))
             .into());
         }
+        Ok(())
+    };
+    let path = match input {
+        Input::Path(path) => path,
+        Input::Stdin => {
+            return open_stream(
+                &name,
+                std::io::stdin(),
+                options,
+                choice,
+                progress,
+                &not_flight,
+            );
+        }
+    };
+    // A pipe (a FIFO, `<(...)`) cannot be looked into and rewound: it is read as a stream.
+    if let Ok(file) = std::fs::File::open(path)
+        && file.metadata().is_ok_and(|m| !m.is_file() && !m.is_dir())
+    {
+        note_input(path);
+        return open_stream(&name, file, options, choice, progress, &not_flight);
+    }
+    #[cfg(feature = "columnar")]
+    if let Some(format) = gyroaid_logs::columnar::sniff(path) {
+        not_flight(format.name())?;
         note_input(path);
         return Ok(OpenLog::Columnar(ColumnarLog {
             reader: gyroaid_logs::columnar::ColumnarReader::open(path, options)?,
             progress,
+            _spool: None,
         }));
     }
-    if let Input::Path(path) = input
-        && sniff(path).is_some()
-    {
+    if sniff(path).is_some() {
         note_input(path);
         return Ok(OpenLog::Flight(FlightLog::open(
             path, choice, options, progress,
         )?));
     }
-    if *choice != FlightChoice::default() {
-        return Err(UsageError(format!(
-            "{}: --topic and --log-index choose within a PX4 ULog or blackbox log; this input is CSV",
-            input.display_name()
+    #[cfg(feature = "columnar")]
+    if let Ok(file) = std::fs::File::open(path) {
+        let head = read_head(&file);
+        // A columnar log inside gzip: copied out to a file the reader can seek in.
+        if is_gzip(&head)
+            && let Some(format) =
+                gyroaid_logs::columnar::detect(&read_head(MultiGzDecoder::new(&head[..])))
+        {
+            not_flight(format.name())?;
+            note_input(path);
+            drop(file);
+            let file = std::fs::File::open(path).map_err(|cause| InputError::Io {
+                at: csv::Location::file(&name),
+                cause,
+            })?;
+            let decoded = MultiGzDecoder::new(std::io::BufReader::new(file));
+            return open_spooled(&name, "the gzip stream", decoded, options, progress);
+        }
+    }
+    not_flight("CSV")?;
+    Ok(OpenLog::Csv(open_table(input, options, progress)?))
+}
+
+/// The largest columnar log copied from standard input (or out of a gzip file) to a temporary
+/// file: the columnar readers seek, so they need a file.
+pub const MAX_SPOOL_BYTES: u64 = 16 << 30;
+
+/// [`open_log`] for standard input or a pipe, `name` in messages: its first bytes
+/// (decompressed, when gzip) tell the format; they are then read again, in front of the rest.
+fn open_stream<'p>(
+    name: &str,
+    mut input: impl std::io::Read + Send + 'static,
+    options: &ReadOptions,
+    choice: &FlightChoice,
+    progress: &'p dyn Progress,
+    not_flight: &dyn Fn(&str) -> anyhow::Result<()>,
+) -> anyhow::Result<OpenLog<'p>> {
+    use std::io::{Cursor, Read};
+    let raw_head = read_head(&mut input);
+    let gzip = is_gzip(&raw_head);
+    let (peek, rest): (Vec<u8>, Box<dyn Read + Send>) = if gzip {
+        let raw = Cursor::new(raw_head).chain(input);
+        let mut decoded = MultiGzDecoder::new(std::io::BufReader::new(raw));
+        (read_head(&mut decoded), Box::new(decoded))
+    } else {
+        (raw_head, Box::new(input))
+    };
+    let format = gyroaid_logs::detect(&peek);
+    #[cfg(feature = "columnar")]
+    let columnar = gyroaid_logs::columnar::detect(&peek);
+    // The head is read again, in front of the rest of the stream.
+    let stream = Cursor::new(peek).chain(rest);
+    if format.is_some() {
+        let what = if gzip {
+            "the gzip stream"
+        } else {
+            "the stream"
+        };
+        let bytes = read_bounded(std::path::Path::new(name), what, stream)?;
+        return Ok(OpenLog::Flight(FlightLog::from_bytes(
+            name, bytes, choice, options,
+        )?));
+    }
+    #[cfg(feature = "columnar")]
+    if let Some(format) = columnar {
+        not_flight(format.name())?;
+        return open_spooled(name, "the stream", stream, options, progress);
+    }
+    not_flight("CSV")?;
+    Ok(OpenLog::Csv(csv::open_reader(
+        name,
+        Box::new(stream),
+        options,
+        progress,
+    )?))
+}
+
+/// A temporary copy of a columnar log that came through a pipe or out of a gzip file,
+/// removed when dropped, and by the signal handler ([`super::cleanup`]) if the run is stopped.
+#[cfg(feature = "columnar")]
+pub struct Spool {
+    file: tempfile::TempPath,
+    key: u64,
+}
+
+#[cfg(feature = "columnar")]
+impl Drop for Spool {
+    fn drop(&mut self) {
+        let key = self.key;
+        // The journal entry goes first; the file goes with `self.file`, dropped next.
+        super::cleanup::with_journal(|j| j.remove(key));
+    }
+}
+
+/// Copies `reader` (at most [`MAX_SPOOL_BYTES`]) to a temporary file and opens it as the
+/// columnar log `name`; nothing is left behind when the copy or the open fails.
+#[cfg(feature = "columnar")]
+fn open_spooled<'p>(
+    name: &str,
+    what: &str,
+    reader: impl std::io::Read,
+    options: &ReadOptions,
+    progress: &'p dyn Progress,
+) -> anyhow::Result<OpenLog<'p>> {
+    use super::cleanup::{Undo, with_journal};
+    let io_err = |cause| InputError::Io {
+        at: csv::Location::file(name),
+        cause,
+    };
+    let spool = with_journal(|j| -> std::io::Result<Spool> {
+        let file = tempfile::Builder::new()
+            .prefix(".gyroaid-spool-")
+            .tempfile()?
+            .into_temp_path();
+        let key = j.add(Undo::RemoveFile(file.to_path_buf()));
+        Ok(Spool { file, key })
+    })
+    .map_err(io_err)?;
+    let mut out = std::fs::File::create(&spool.file).map_err(io_err)?;
+    let copied = std::io::copy(&mut reader.take(MAX_SPOOL_BYTES + 1), &mut out).map_err(|e| {
+        io_err(std::io::Error::new(
+            e.kind(),
+            format!("{what} could not be read whole ({e})"),
         ))
+    })?;
+    if copied > MAX_SPOOL_BYTES {
+        return Err(io_err(std::io::Error::other(format!(
+            "{what} holds more than {} GiB, the most gyroaid copies to a temporary file to read a columnar log; write it to a file and name that",
+            MAX_SPOOL_BYTES >> 30
+        )))
         .into());
     }
-    Ok(OpenLog::Csv(open_table(input, options, progress)?))
+    drop(out);
+    let reader = gyroaid_logs::columnar::ColumnarReader::open_named(&spool.file, name, options)?;
+    Ok(OpenLog::Columnar(ColumnarLog {
+        reader,
+        progress,
+        _spool: Some(spool),
+    }))
 }
 
 /// Opens a CSV log and reads its header ([`gyroaid_logs::csv::open_table`]), recording the
@@ -178,6 +396,21 @@ impl PlatformLogArgs {
         Ok(options)
     }
 
+    /// Opens the log ([`open_log`]) with these options; a flight log passes over the
+    /// platform's time column.
+    fn open<'p>(
+        &self,
+        input: &Input,
+        platform: &Platform,
+        progress: &'p dyn Progress,
+    ) -> anyhow::Result<OpenLog<'p>> {
+        let choice = FlightChoice {
+            platform_time: self.input.time.is_none(),
+            ..self.input.flight_choice()
+        };
+        open_log(input, &self.options(platform)?, &choice, progress)
+    }
+
     /// The requests as read: with `--allow-missing`, non-finite samples are accepted.
     fn requests(&self, requests: &[ColumnRequest]) -> Vec<ColumnRequest> {
         requests
@@ -234,8 +467,7 @@ pub fn read_platform_log(
     args: &PlatformLogArgs,
     progress: &dyn Progress,
 ) -> anyhow::Result<Table> {
-    let options = args.options(platform)?;
-    let log = open_log(input, &options, &args.input.flight_choice(), progress)?;
+    let log = args.open(input, platform, progress)?;
     args.window.apply(log.read(&args.requests(requests))?)
 }
 
@@ -249,8 +481,7 @@ pub fn read_platform_log_with_group(
     args: &PlatformLogArgs,
     progress: &dyn Progress,
 ) -> anyhow::Result<(Table, bool)> {
-    let options = args.options(platform)?;
-    let log = open_log(input, &options, &args.input.flight_choice(), progress)?;
+    let log = args.open(input, platform, progress)?;
     let with_group = group.iter().all(|r| log.has_column(r));
     let mut requests = required.to_vec();
     if with_group {
@@ -311,18 +542,28 @@ pub fn read_static_log(
     progress: &dyn Progress,
 ) -> anyhow::Result<StaticLog> {
     let gyros = gyro_requests(platform)?;
-    let accels = accel_requests(platform)?;
+    let mut notes = Vec::new();
+    // One triad at one point (a flight controller's IMU) measures no angular acceleration:
+    // its columns are not read, and R is still measured from the gyros.
+    let accels = match gyroaid_analysis::rate_filter::platform_array(platform) {
+        Err(e) if !platform.accelerometers.is_empty() => {
+            notes.push(format!(
+                "the platform's accelerometers measure no angular acceleration ({e}): Q is taken from the specifications"
+            ));
+            Vec::new()
+        }
+        _ => accel_requests(platform)?,
+    };
     let gyro_only: Vec<_> = gyros.iter().map(|(_, r)| r.clone()).collect();
     let (table, all_accels) =
         read_platform_log_with_group(input, &gyro_only, &accels, platform, args, progress)?;
-    let mut notes = Vec::new();
     if !all_accels {
         notes.push(
             "the log has no accelerometer columns (or not all of them): Q is taken from the specifications"
                 .into(),
         );
     }
-    if accels.is_empty() {
+    if platform.accelerometers.is_empty() {
         notes.push(
             "the platform has no accelerometers: Q is taken from the specifications (none there either: Q = 0)"
                 .into(),
@@ -359,33 +600,47 @@ impl ColumnLogArgs {
         columns: &[String],
         progress: &dyn Progress,
     ) -> anyhow::Result<Table> {
-        self.read_columns(log, columns, Quantity::AngularRate, false, progress)
+        self.read_columns(log, columns, Quantity::AngularRate, false, 0, progress)
     }
 
     /// [`ColumnLogArgs::read_rates`]; with `allow_missing`, NaN and empty cells are read as
-    /// missing samples (NaN).
+    /// missing samples (NaN); the first `singles` specs must name one column each.
     pub fn read_rates_with(
         &self,
         log: &str,
         columns: &[String],
         allow_missing: bool,
+        singles: usize,
         progress: &dyn Progress,
     ) -> anyhow::Result<Table> {
-        self.read_columns(log, columns, Quantity::AngularRate, allow_missing, progress)
+        self.read_columns(
+            log,
+            columns,
+            Quantity::AngularRate,
+            allow_missing,
+            singles,
+            progress,
+        )
     }
 
     /// Reads the columns of `log` as `quantity` (SI; [`Quantity::Any`]: as the header's unit
     /// says, as written without one); with `allow_gaps`, NaN, infinite and empty cells are
-    /// read as NaN instead of refused (`noise` reads a `filter --gaps fill` output).
+    /// read as NaN instead of refused (`noise` reads a `filter --gaps fill` output). A bare
+    /// array name or a range stands for its elements ([`expand_columns`]), except in the first
+    /// `singles` specs, which must name one column each.
     pub fn read_columns(
         &self,
         log: &str,
         columns: &[String],
         quantity: Quantity,
         allow_gaps: bool,
+        singles: usize,
         progress: &dyn Progress,
     ) -> anyhow::Result<Table> {
         let options = self.read.to_options()?;
+        let input = Input::from_arg(log);
+        let log = open_log(&input, &options, &self.read.flight_choice(), progress)?;
+        let columns = expand_columns(columns, &log.column_names(), singles)?;
         if let Some((i, c)) = columns
             .iter()
             .enumerate()
@@ -400,38 +655,16 @@ impl ColumnLogArgs {
         }
         let requests = columns
             .iter()
-            .flat_map(|c| expand_range(c))
             .map(|c| {
-                ColumnRequest::parse(&c, quantity)
+                ColumnRequest::parse(c, quantity)
                     .map(|r| if allow_gaps { r.allow_non_finite() } else { r })
             })
             .collect::<Result<Vec<_>, InputError>>()?;
-        let input = Input::from_arg(log);
-        let table = match open_log(&input, &options, &self.read.flight_choice(), progress)? {
-            OpenLog::Csv(t) => t.read(&requests)?,
+        let table = match log {
             OpenLog::Flight(f) => f.read(&requests, true)?,
-            #[cfg(feature = "columnar")]
-            log @ OpenLog::Columnar(_) => log.read(&requests)?,
+            log => log.read(&requests)?,
         };
         self.window.apply(table)
-    }
-}
-
-/// `name[a..b]` (with an optional unit after it, `gyroADC[0..2][deg/s]`) as the columns
-/// `name[a]` to `name[b]`; anything else as itself.
-fn expand_range(spec: &str) -> Vec<String> {
-    let parsed = (|| {
-        let open = spec.find('[')?;
-        let close = open + spec[open..].find(']')?;
-        let (a, b) = spec[open + 1..close].split_once("..")?;
-        let (a, b): (usize, usize) = (a.trim().parse().ok()?, b.trim().parse().ok()?);
-        (a <= b && b - a < 1024).then_some((open, close, a, b))
-    })();
-    match parsed {
-        Some((open, close, a, b)) => (a..=b)
-            .map(|i| format!("{}[{i}]{}", &spec[..open], &spec[close + 1..]))
-            .collect(),
-        None => vec![spec.to_string()],
     }
 }
 
@@ -545,7 +778,10 @@ pub fn read_array_log(log: &str, platform: &Platform) -> anyhow::Result<(ArrayRe
     let table = open_log(
         &Input::from_arg(log),
         &options,
-        &FlightChoice::default(),
+        &FlightChoice {
+            platform_time: true,
+            ..FlightChoice::default()
+        },
         &NoProgress,
     )?
     .read(&requests)?;

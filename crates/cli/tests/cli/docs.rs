@@ -632,97 +632,149 @@ fn link(from: &Path, to: &Path) {
     std::fs::copy(from, to).map(|_| ()).unwrap();
 }
 
+/// What running a page's examples did.
+#[derive(Default)]
+struct PageRun {
+    ran: usize,
+    compared: usize,
+    /// Blocks not run because a dataset they read is absent.
+    skipped: usize,
+}
+
+/// Runs the examples of `page` in a fresh folder, pushing what differs from the page onto
+/// `failures`.
+fn run_page(page: &Path, failures: &mut Vec<String>) -> PageRun {
+    let assert = snapbox::Assert::new().normalize_paths(false);
+    let mut run = PageRun::default();
+    let dir = page_folder();
+    for block in blocks(page) {
+        let runnable: Vec<&CommandLine> = block.commands.iter().filter(|c| !c.synopsis).collect();
+        if runnable.is_empty() {
+            continue;
+        }
+        let at = &runnable[0].at;
+        match block.directive.as_deref() {
+            Some(d) if d.starts_with("skip") => {
+                skip(&format!("{at}: not run ({d})"));
+                continue;
+            }
+            Some(d) if d.starts_with("data ") => {
+                let rel = d["data ".len()..].trim();
+                let Some(file) = gyroaid_testkit::data::data(rel) else {
+                    run.skipped += 1;
+                    continue;
+                };
+                let target = dir.path().join(file.file_name().unwrap());
+                if !target.exists() {
+                    link(&file, &target);
+                }
+            }
+            Some(d) => panic!("{at}: unknown docs-test directive {d:?}"),
+            None => {}
+        }
+        let vars = variables(&block);
+        let expanded = |c: &CommandLine| -> Vec<String> {
+            c.words.iter().map(|w| expand(w, &vars).unwrap()).collect()
+        };
+        // The inputs of the block's first command must exist (later ones may be made by
+        // the commands before them).
+        let absent = absent_inputs(&expanded(runnable[0]), dir.path());
+        if !absent.is_empty() {
+            skip(&format!(
+                "{at}: not run, inputs absent: {}",
+                absent.join(", ")
+            ));
+            run.skipped += 1;
+            continue;
+        }
+        let expected: BTreeMap<&str, &str> = block
+            .sessions
+            .iter()
+            .map(|(c, out)| (c.at.as_str(), out.as_str()))
+            .collect();
+        for c in runnable {
+            let out = gyroaid()
+                .current_dir(dir.path())
+                .args(expanded(c))
+                .output()
+                .unwrap();
+            run.ran += 1;
+            let stdout = String::from_utf8_lossy(&out.stdout).into_owned();
+            if !out.status.success() {
+                failures.push(format!(
+                    "{}: `gyroaid {}` failed ({}):\n{}",
+                    c.at,
+                    c.words.join(" "),
+                    out.status,
+                    String::from_utf8_lossy(&out.stderr)
+                ));
+                break;
+            }
+            if let Some(shown) = expected.get(c.at.as_str()).filter(|_| c.console) {
+                run.compared += 1;
+                // Trailing blank lines are not visible on a page.
+                let actual = stdout.trim_end().to_string();
+                let shown = shown.trim_end().to_string();
+                if let Err(e) = assert.try_eq(None, actual.into_data(), shown.into_data()) {
+                    failures.push(format!(
+                        "{}: `gyroaid {}` prints something else than the page shows:\n{e}",
+                        c.at,
+                        c.words.join(" ")
+                    ));
+                }
+            }
+        }
+    }
+    if page.ends_with("README.md") {
+        readme_tables_match_the_run(dir.path(), failures);
+    }
+    run
+}
+
+/// The page walking the real logs from the raw files, run on its own (below).
+const REAL_DATA_PAGE: &str = "real-data.md";
+
 #[test]
 fn examples_run_and_print_what_the_pages_show() {
-    let assert = snapbox::Assert::new().normalize_paths(false);
     let mut failures = Vec::new();
     let (mut ran, mut compared) = (0, 0);
-    for page in pages() {
-        let dir = page_folder();
-        for block in blocks(&page) {
-            let runnable: Vec<&CommandLine> =
-                block.commands.iter().filter(|c| !c.synopsis).collect();
-            if runnable.is_empty() {
-                continue;
-            }
-            let at = &runnable[0].at;
-            match block.directive.as_deref() {
-                Some(d) if d.starts_with("skip") => {
-                    skip(&format!("{at}: not run ({d})"));
-                    continue;
-                }
-                Some(d) if d.starts_with("data ") => {
-                    let rel = d["data ".len()..].trim();
-                    let Some(file) = gyroaid_testkit::data::data(rel) else {
-                        continue;
-                    };
-                    let target = dir.path().join(file.file_name().unwrap());
-                    if !target.exists() {
-                        link(&file, &target);
-                    }
-                }
-                Some(d) => panic!("{at}: unknown docs-test directive {d:?}"),
-                None => {}
-            }
-            let vars = variables(&block);
-            let expanded = |c: &CommandLine| -> Vec<String> {
-                c.words.iter().map(|w| expand(w, &vars).unwrap()).collect()
-            };
-            // The inputs of the block's first command must exist (later ones may be made by
-            // the commands before them).
-            let absent = absent_inputs(&expanded(runnable[0]), dir.path());
-            if !absent.is_empty() {
-                skip(&format!(
-                    "{at}: not run, inputs absent: {}",
-                    absent.join(", ")
-                ));
-                continue;
-            }
-            let expected: BTreeMap<&str, &str> = block
-                .sessions
-                .iter()
-                .map(|(c, out)| (c.at.as_str(), out.as_str()))
-                .collect();
-            for c in runnable {
-                let out = gyroaid()
-                    .current_dir(dir.path())
-                    .args(expanded(c))
-                    .output()
-                    .unwrap();
-                ran += 1;
-                let stdout = String::from_utf8_lossy(&out.stdout).into_owned();
-                if !out.status.success() {
-                    failures.push(format!(
-                        "{}: `gyroaid {}` failed ({}):\n{}",
-                        c.at,
-                        c.words.join(" "),
-                        out.status,
-                        String::from_utf8_lossy(&out.stderr)
-                    ));
-                    break;
-                }
-                if let Some(shown) = expected.get(c.at.as_str()).filter(|_| c.console) {
-                    compared += 1;
-                    // Trailing blank lines are not visible on a page.
-                    let actual = stdout.trim_end().to_string();
-                    let shown = shown.trim_end().to_string();
-                    if let Err(e) = assert.try_eq(None, actual.into_data(), shown.into_data()) {
-                        failures.push(format!(
-                            "{}: `gyroaid {}` prints something else than the page shows:\n{e}",
-                            c.at,
-                            c.words.join(" ")
-                        ));
-                    }
-                }
-            }
-        }
-        if page.ends_with("README.md") {
-            readme_tables_match_the_run(dir.path(), &mut failures);
-        }
+    for page in pages().iter().filter(|p| !p.ends_with(REAL_DATA_PAGE)) {
+        let run = run_page(page, &mut failures);
+        ran += run.ran;
+        compared += run.compared;
     }
     assert!(failures.is_empty(), "{}", failures.join("\n\n"));
     // docs/cli.md's sessions need no external data, so they always run.
     assert!(ran >= 5 && compared >= 3, "{ran} run, {compared} compared");
+}
+
+/// docs/real-data.md stays true: its sessions (`noise`, `filter --report`, `delay`, `tune` on
+/// the raw `.ulg` and `.BBL` and on the x-io CSV logs) run on the datasets, each file put into
+/// the page's folder under the name the page uses, and print the numbers the page shows, to
+/// the digits shown. Without the datasets the page's blocks are skipped with a notice; with
+/// them, none may be.
+#[test]
+fn real_data_md_prints_what_the_datasets_give() {
+    let page = workspace_root().join("docs").join(REAL_DATA_PAGE);
+    let mut failures = Vec::new();
+    let run = run_page(&page, &mut failures);
+    assert!(failures.is_empty(), "{}", failures.join("\n\n"));
+    let datasets = [
+        "px4-ulog-sample/sample.ulg",
+        "betaflight-cs110/example_smooth_tune.BBL",
+        "xio-ngimu-gait/short_walk.csv",
+        "xio-fusion-example/sensor_data.csv",
+    ];
+    if datasets.iter().all(|d| data_dir().join(d).exists()) {
+        assert!(
+            run.compared >= 12,
+            "{} sessions compared, {} blocks skipped",
+            run.compared,
+            run.skipped
+        );
+    } else {
+        skip("docs/real-data.md: the datasets are absent, its sessions were not run");
+    }
 }
 
 /// The README's tables of what `reproduce` shows are the numbers its example run (the first

@@ -11,6 +11,7 @@ mod columnar; // issue 18: Parquet, Feather and .npy logs in and out, read back 
 mod commands; // `simulate` → `filter` → `tune` → `reproduce` on the default platform
 mod docs; // the docs: every module named, nothing outside the repository, examples valid and run
 mod fleet; // issue 18 item 4: several logs, folders and globs; the summary against the single runs
+mod flight_inputs; // issue 15: gzip and piped flight logs, standard input sniffed, bare array names
 mod flight_logs; // issue 15: ULog and blackbox logs through the commands, against their CSV exports
 mod hostile; // issue 17: outputs that destroy nothing, no panics, bounded messages
 mod io_corpus; // the reader on the bad- and good-input corpus

@@ -174,7 +174,17 @@ pub(crate) struct FieldType {
 impl ColumnarReader {
     /// Opens the file at `path` and reads its schema (or `.npy` header).
     pub fn open(path: &Path, options: &ReadOptions) -> Result<ColumnarReader, InputError> {
-        let name = path.display().to_string();
+        Self::open_named(path, &path.display().to_string(), options)
+    }
+
+    /// [`ColumnarReader::open`], the file named `name` in messages (a temporary copy of
+    /// standard input is `<stdin>`).
+    pub fn open_named(
+        path: &Path,
+        name: &str,
+        options: &ReadOptions,
+    ) -> Result<ColumnarReader, InputError> {
+        let name = name.to_string();
         let file = File::open(path).map_err(|cause| InputError::Io {
             at: Location::file(&name),
             cause,

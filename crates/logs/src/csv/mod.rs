@@ -225,6 +225,21 @@ pub fn open_table<'p>(
     }
 }
 
+/// Reads the header of a stream already opened (standard input whose first bytes were looked
+/// at, then put back in front); `name` names it in messages. No progress is reported: the
+/// size of a stream is not known.
+pub fn open_reader<'p>(
+    name: &str,
+    reader: Box<dyn Read + Send + 'p>,
+    options: &ReadOptions,
+    _progress: &'p dyn Progress,
+) -> Result<OpenTable<'p>, InputError> {
+    Ok(OpenTable {
+        reader: Some(CsvReader::new(name, reader, None, options)?),
+        progress: None,
+    })
+}
+
 /// Counts bytes read for a progress bar.
 struct Counting<'a, R> {
     inner: R,
