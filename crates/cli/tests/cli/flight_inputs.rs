@@ -7,7 +7,7 @@
 
 use std::io::Write as _;
 use std::path::{Path, PathBuf};
-use std::process::{Output, Stdio};
+use std::process::Output;
 
 use gyroaid_testkit::cmd::{gyroaid, json};
 use gyroaid_testkit::data::{data, skip};
@@ -24,7 +24,7 @@ fn run_in(dir: &Path, args: &[&str], stdin: Option<&Path>) -> Output {
     let mut c = gyroaid();
     c.current_dir(dir).env("TMPDIR", &tmp).args(args);
     if let Some(f) = stdin {
-        c.stdin(Stdio::from(std::fs::File::open(f).unwrap()));
+        c.pipe_stdin(f).unwrap();
     }
     let out = c.output().unwrap();
     let left: Vec<_> = std::fs::read_dir(&tmp).unwrap().collect();
@@ -171,10 +171,11 @@ fn cut_and_corrupted_gzip_flight_logs_exit_2_and_leave_nothing() {
     }
 }
 
-/// A white-noise CSV log with the array columns `g[0..2]` (deg/s) and `a[0..2]`, made here.
+/// A CSV log made here: a 3 Hz sine `ref` (deg/s), the array `g[0..2]` (the sine plus white
+/// noise), the array `a[0..2]` and a throttle `thr` (white noise).
 fn array_csv(dir: &Path) -> PathBuf {
     let path = dir.join("arr.csv");
-    let mut text = String::from("t,g[0],g[1],g[2],a[0],a[1],a[2],thr\n");
+    let mut text = String::from("t,ref,g[0],g[1],g[2],a[0],a[1],a[2],thr\n");
     let mut x: u64 = 0x9e37_79b9_7f4a_7c15;
     let mut next = || {
         x ^= x << 13;
@@ -186,10 +187,11 @@ fn array_csv(dir: &Path) -> PathBuf {
         let t = i as f64 / 200.0;
         let w = (2.0 * std::f64::consts::PI * 3.0 * t).sin();
         text.push_str(&format!(
-            "{t},{},{},{},{},{},{},{}\n",
+            "{t},{},{},{},{},{},{},{},{}\n",
+            10.0 * w,
             10.0 * w + next(),
-            next(),
-            next(),
+            10.0 * w + next(),
+            10.0 * w + next(),
             next(),
             next(),
             9.8 + next(),
@@ -272,7 +274,7 @@ fn a_bare_array_name_in_delay_expands_the_signals_and_is_refused_as_the_referenc
         "delay",
         "arr.csv",
         "--reference",
-        "g[0]",
+        "ref",
         "--freqs",
         "3",
     ];
