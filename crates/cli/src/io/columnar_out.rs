@@ -126,6 +126,7 @@ mod arrow_sink {
 
     use super::{CsvColumn, OutputError, TableFormat, TableSink, write_error};
     use crate::io::atomic::WriteSeek;
+    use crate::io::sink::FixedColumns;
     use crate::io::units::Unit;
 
     /// Rows per Parquet row group.
@@ -141,7 +142,8 @@ mod arrow_sink {
         format: TableFormat,
         path: PathBuf,
         out: Option<&'w mut dyn WriteSeek>,
-        schema: Option<(SchemaRef, Vec<(String, Unit)>)>,
+        schema: Option<SchemaRef>,
+        columns: FixedColumns,
         writer: Option<Writer<'w>>,
     }
 
@@ -152,6 +154,7 @@ mod arrow_sink {
                 path,
                 out: Some(out),
                 schema: None,
+                columns: FixedColumns::default(),
                 writer: None,
             }
         }
@@ -194,33 +197,17 @@ mod arrow_sink {
                     )
                 }
             });
-            let names = columns
-                .iter()
-                .map(|c| (c.name.to_string(), c.unit))
-                .collect();
-            self.schema = Some((schema, names));
+            self.schema = Some(schema);
             Ok(())
         }
     }
 
     impl TableSink for ArrowSink<'_> {
         fn write_block(&mut self, columns: &[CsvColumn<'_>]) -> Result<(), OutputError> {
-            if self.schema.is_none() {
+            if self.columns.check(&self.path, columns)? {
                 self.start(columns)?;
             }
-            let (schema, names) = self.schema.as_ref().expect("started");
-            if columns.len() != names.len()
-                || columns
-                    .iter()
-                    .zip(names)
-                    .any(|(c, (n, u))| c.name != n || c.unit != *u)
-            {
-                return Err(write_error(
-                    &self.path,
-                    "a block's columns differ from the first block's",
-                ));
-            }
-            crate::io::csv_out::check_columns(columns)?;
+            let schema = self.schema.as_ref().expect("started");
             let arrays: Vec<ArrayRef> = columns
                 .iter()
                 .map(|c| {
@@ -262,10 +249,10 @@ mod npy_sink {
     use std::io::SeekFrom;
     use std::path::{Path, PathBuf};
 
-    use super::{CsvColumn, OutputError, TableSink, write_error};
+    use super::{CsvColumn, OutputError, TableSink};
     use crate::io::atomic::WriteSeek;
+    use crate::io::sink::FixedColumns;
     use crate::io::csv_out::header_cell;
-    use crate::io::units::Unit;
 
     /// Width of the row count in the header: any `usize` fits.
     const COUNT_WIDTH: usize = 20;
@@ -274,8 +261,10 @@ mod npy_sink {
     pub(super) struct NpySink<'w> {
         path: PathBuf,
         out: &'w mut dyn WriteSeek,
-        /// The columns of the first block, and the byte offset of the row count.
-        started: Option<(Vec<(String, Unit)>, u64)>,
+        /// The columns of the first block.
+        columns: FixedColumns,
+        /// The byte offset of the row count, once the header is written.
+        count_at: Option<u64>,
         rows: usize,
         row_bytes: Vec<u8>,
     }
@@ -285,7 +274,8 @@ mod npy_sink {
             NpySink {
                 path,
                 out,
-                started: None,
+                columns: FixedColumns::default(),
+                count_at: None,
                 rows: 0,
                 row_bytes: Vec::new(),
             }
@@ -294,13 +284,7 @@ mod npy_sink {
         fn start(&mut self, columns: &[CsvColumn<'_>]) -> Result<(), OutputError> {
             let (header, count_at) = header(columns);
             self.out.write_all(&header).map_err(io_error(&self.path))?;
-            self.started = Some((
-                columns
-                    .iter()
-                    .map(|c| (c.name.to_string(), c.unit))
-                    .collect(),
-                count_at,
-            ));
+            self.count_at = Some(count_at);
             Ok(())
         }
     }
@@ -361,22 +345,9 @@ mod npy_sink {
 
     impl TableSink for NpySink<'_> {
         fn write_block(&mut self, columns: &[CsvColumn<'_>]) -> Result<(), OutputError> {
-            if self.started.is_none() {
+            if self.columns.check(&self.path, columns)? {
                 self.start(columns)?;
             }
-            let (names, _) = self.started.as_ref().expect("started");
-            if columns.len() != names.len()
-                || columns
-                    .iter()
-                    .zip(names)
-                    .any(|(c, (n, u))| c.name != n || c.unit != *u)
-            {
-                return Err(write_error(
-                    &self.path,
-                    "a block's columns differ from the first block's",
-                ));
-            }
-            crate::io::csv_out::check_columns(columns)?;
             let rows = columns.first().map_or(0, |c| c.values_si.len());
             let mut bytes = std::mem::take(&mut self.row_bytes);
             bytes.clear();
@@ -393,12 +364,11 @@ mod npy_sink {
         }
 
         fn finish(mut self: Box<Self>) -> Result<(), OutputError> {
-            if self.started.is_none() {
+            if self.count_at.is_none() {
                 self.start(&[])?;
             }
-            let (_, count_at) = self.started.as_ref().expect("started");
+            let count_at = self.count_at.expect("started");
             let count = format!("{:>COUNT_WIDTH$}", self.rows);
-            let count_at = *count_at;
             let io = io_error(&self.path);
             let end = self.out.stream_position().map_err(&io)?;
             self.out.seek(SeekFrom::Start(count_at)).map_err(&io)?;

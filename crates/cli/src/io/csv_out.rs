@@ -10,7 +10,7 @@ use std::path::{Path, PathBuf};
 
 use super::atomic::OutputDir;
 use super::error::OutputError;
-use super::sink::TableSink;
+use super::sink::{FixedColumns, TableSink};
 use super::units::Unit;
 
 /// One output column: a name, the unit to write it in, and its values in SI units.
@@ -136,7 +136,7 @@ pub struct CsvSink<W: Write + Send> {
     /// The output's name, for messages.
     path: PathBuf,
     /// Names and units fixed by the first block.
-    columns: Option<Vec<(String, Unit)>>,
+    columns: FixedColumns,
     line: Vec<u8>,
 }
 
@@ -146,7 +146,7 @@ impl<W: Write + Send> CsvSink<W> {
         CsvSink {
             out,
             path: path.into(),
-            columns: None,
+            columns: FixedColumns::default(),
             line: Vec::new(),
         }
     }
@@ -169,33 +169,11 @@ impl<W: Write + Send> CsvSink<W> {
 
 impl<W: Write + Send> TableSink for CsvSink<W> {
     fn write_block(&mut self, columns: &[CsvColumn<'_>]) -> Result<(), OutputError> {
-        check_columns(columns)?;
-        match &self.columns {
-            None => {
-                let header = header_line(columns);
-                self.out
-                    .write_all(header.as_bytes())
-                    .map_err(self.io_error())?;
-                self.columns = Some(
-                    columns
-                        .iter()
-                        .map(|c| (c.name.to_string(), c.unit))
-                        .collect(),
-                );
-            }
-            Some(fixed) => {
-                let same = fixed.len() == columns.len()
-                    && fixed
-                        .iter()
-                        .zip(columns)
-                        .all(|((name, unit), c)| name == c.name && *unit == c.unit);
-                if !same {
-                    return Err(OutputError::Refused {
-                        path: self.path.clone(),
-                        why: "a block of the table has other columns than its first block".into(),
-                    });
-                }
-            }
+        if self.columns.check(&self.path, columns)? {
+            let header = header_line(columns);
+            self.out
+                .write_all(header.as_bytes())
+                .map_err(self.io_error())?;
         }
         let mut line = std::mem::take(&mut self.line);
         let written = write_rows(&mut self.out, columns, &mut line);
