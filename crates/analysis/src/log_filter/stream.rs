@@ -224,6 +224,21 @@ impl Settled {
 }
 
 impl StreamedFilter {
+    /// Whether `spec` streams: one low-pass (`butterworth`, `pt1`), the raw gyro, or one of
+    /// the paper's Kalman filters (`kalman`, `bias-aware`); [`StreamedFilter::start`] gives
+    /// `None` for every other spec. Lets a caller choose its path before reading anything.
+    pub fn streams(spec: &crate::filter_spec::FilterSpec) -> bool {
+        use crate::filter_spec::Stage;
+        matches!(
+            spec.stages(),
+            [Stage::Butterworth { .. }
+                | Stage::Pt1 { .. }
+                | Stage::Raw
+                | Stage::Kalman
+                | Stage::BiasAware]
+        )
+    }
+
     /// Designs the filters of `first` (the first block, as [`super::filter_log`] would on it)
     /// and gets ready for the blocks; `None` when the filter does not stream (a chain of
     /// gyro-only stages, a model filter, the smoother: run them with
@@ -269,6 +284,13 @@ impl StreamedFilter {
             kalman,
             from_array,
         }))
+    }
+
+    /// The summary as designed on the first block: the spec, the output stem, the axes and
+    /// their settings (the counts and levels are the whole log's only in
+    /// [`StreamedFilter::finish`]'s).
+    pub fn design(&self) -> &FilteredLog {
+        &self.log
     }
 
     /// Filters the next block: `gyros` in the order of [`LogFilterInput::gyros`], the
@@ -610,5 +632,12 @@ mod tests {
             throttle: None,
         };
         assert!(StreamedFilter::start(&input).unwrap().is_none());
+        assert!(!StreamedFilter::streams(&input.filter));
+        for spec in ["butterworth:2:50", "pt1:80", "kalman", "bias-aware", "raw"] {
+            assert!(StreamedFilter::streams(&spec.parse().unwrap()), "{spec}");
+        }
+        for spec in ["optimal", "smoother", "notch:220:40", "pt2:80"] {
+            assert!(!StreamedFilter::streams(&spec.parse().unwrap()), "{spec}");
+        }
     }
 }

@@ -132,6 +132,8 @@ pub struct AxisChannel {
 pub struct SimOutput {
     /// Sample rate, Hz.
     pub sample_rate_hz: f64,
+    /// Index of the first sample: 0, or the block's first in a [`Simulation`] run in blocks.
+    pub first_sample: usize,
     /// The options used.
     pub options: SimOptions,
     /// Gyro channels in platform order, rad/s.
@@ -161,9 +163,9 @@ impl SimOutput {
         self.len() == 0
     }
 
-    /// Time of sample `k`, s: `k / fs`.
+    /// Time of sample `k` of this output, s: `(first_sample + k) / fs`.
     pub fn time_s(&self, k: usize) -> f64 {
-        k as f64 / self.sample_rate_hz
+        (self.first_sample + k) as f64 / self.sample_rate_hz
     }
 
     /// The record as named columns in the file units of docs/design.md §4, in order: `t[s]`, the
@@ -176,6 +178,7 @@ impl SimOutput {
             scale: 1.0,
             data: ColumnData::Time {
                 sample_rate_hz: self.sample_rate_hz,
+                first: self.first_sample,
                 len: self.len(),
             },
         }];
@@ -211,10 +214,12 @@ impl SimOutput {
 /// Where a column's values come from.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum ColumnData<'a> {
-    /// `t_k = k / fs`.
+    /// `t_k = (first + k) / fs`.
     Time {
         /// Sample rate, Hz.
         sample_rate_hz: f64,
+        /// Index of the first sample in the record.
+        first: usize,
         /// Number of samples.
         len: usize,
     },
@@ -267,7 +272,11 @@ impl<'a> Column<'a> {
     #[inline]
     pub fn value(&self, k: usize) -> f64 {
         match self.data {
-            ColumnData::Time { sample_rate_hz, .. } => k as f64 / sample_rate_hz,
+            ColumnData::Time {
+                sample_rate_hz,
+                first,
+                ..
+            } => (first + k) as f64 / sample_rate_hz,
             ColumnData::Samples(d) => d[k] * self.scale,
         }
     }
@@ -279,7 +288,8 @@ const ACCEL_STREAM_BASE: u64 = 1 << 20;
 /// Samples between progress reports.
 const PROGRESS_CHUNK: usize = 1 << 14;
 
-/// Simulates `platform` through `motion`.
+/// Simulates `platform` through `motion`: the whole record in memory (a [`Simulation`] of
+/// one block).
 ///
 /// Errors: a duration out of range, a motion out of range or at/above Nyquist.
 pub fn simulate(
@@ -288,135 +298,205 @@ pub fn simulate(
     options: &SimOptions,
     progress: &dyn Progress,
 ) -> Result<SimOutput, SimError> {
-    let fs = platform.sample_rate_hz;
-    let max_s = MAX_SAMPLES as f64 / fs;
-    if !(options.duration_s > 0.0 && options.duration_s <= max_s) {
-        return Err(SimError::Duration {
-            duration_s: options.duration_s,
-            max_s,
-        });
-    }
-    let n = ((options.duration_s * fs).round() as usize).max(1);
-    let seed = options.seed;
-    let mut traj = Trajectory::new(motion, fs, n, seed)?;
-    let mut k0 = traj.advance();
-    let mut gyros: Vec<gyro::GyroSim> = platform
-        .gyros
-        .iter()
-        .enumerate()
-        .map(|(i, g)| gyro::GyroSim::new(g, fs, seed, i as u64, &k0))
-        .collect();
-    let mut accels: Vec<accel::AccelSim> = platform
-        .accelerometers
-        .iter()
-        .enumerate()
-        .map(|(i, a)| accel::AccelSim::new(a, fs, seed, ACCEL_STREAM_BASE + i as u64, &k0))
-        .collect();
-    let mut gyro_out: Vec<Vec<f64>> = gyros.iter().map(|_| Vec::with_capacity(n)).collect();
-    let mut acc_out: Vec<Vec<f64>> = accels.iter().map(|_| Vec::with_capacity(n)).collect();
-    let mut rate_out: Vec<Vec<f64>> = platform
-        .axes
-        .iter()
-        .map(|_| Vec::with_capacity(n))
-        .collect();
-    let mut alpha_out: Vec<Vec<f64>> = platform
-        .axes
-        .iter()
-        .map(|_| Vec::with_capacity(n))
-        .collect();
-    let truth_n = if options.accel_truth { n } else { 0 };
-    let mut acc_true: Vec<Vec<f64>> = if options.accel_truth {
-        accels.iter().map(|_| Vec::with_capacity(truth_n)).collect()
-    } else {
-        Vec::new()
-    };
-    let axis_idx: Vec<usize> = platform.axes.iter().map(|a| a.index()).collect();
+    let mut sim = Simulation::new(platform, motion, options)?;
+    progress.start(sim.len() as u64, "simulating");
+    let output = sim.next_block(sim.len(), progress);
+    progress.finish();
+    Ok(output)
+}
 
-    let record_truth = |k: &Kinematics,
-                        rate_out: &mut Vec<Vec<f64>>,
-                        alpha_out: &mut Vec<Vec<f64>>,
-                        acc_true: &mut Vec<Vec<f64>>| {
-        for (j, &ax) in axis_idx.iter().enumerate() {
-            rate_out[j].push(k.rate_rad_s[ax]);
-            alpha_out[j].push(k.accel_rad_s2[ax]);
+/// A simulation run in blocks of samples, so that a record of any length is written in the
+/// memory of a block: the blocks of [`Simulation::next_block`], one after the other, hold the
+/// bits [`simulate`] gives for the whole record (the same steps; only where they are stored
+/// differs). A random motion is realized for the whole record first
+/// ([`motion::Trajectory`]: two tables of `2n + 1` points per random channel), so its memory
+/// grows with the record; the other motions take none.
+pub struct Simulation<'p> {
+    platform: &'p Platform,
+    options: SimOptions,
+    fs: f64,
+    /// Samples in the record, and the index of the next one.
+    n: usize,
+    next: usize,
+    traj: Trajectory,
+    /// The kinematics at the last sample taken.
+    k0: Kinematics,
+    gyros: Vec<gyro::GyroSim>,
+    accels: Vec<accel::AccelSim>,
+    axis_idx: Vec<usize>,
+}
+
+impl<'p> Simulation<'p> {
+    /// Sets up the run: the motion realized, every sensor started.
+    ///
+    /// Errors: a duration out of range, a motion out of range or at/above Nyquist.
+    pub fn new(
+        platform: &'p Platform,
+        motion: &Motion,
+        options: &SimOptions,
+    ) -> Result<Self, SimError> {
+        let fs = platform.sample_rate_hz;
+        let max_s = MAX_SAMPLES as f64 / fs;
+        if !(options.duration_s > 0.0 && options.duration_s <= max_s) {
+            return Err(SimError::Duration {
+                duration_s: options.duration_s,
+                max_s,
+            });
         }
-        for (j, a) in platform
+        let n = ((options.duration_s * fs).round() as usize).max(1);
+        let seed = options.seed;
+        let mut traj = Trajectory::new(motion, fs, n, seed)?;
+        let k0 = traj.advance();
+        let gyros = platform
+            .gyros
+            .iter()
+            .enumerate()
+            .map(|(i, g)| gyro::GyroSim::new(g, fs, seed, i as u64, &k0))
+            .collect();
+        let accels = platform
             .accelerometers
             .iter()
             .enumerate()
-            .take(acc_true.len())
-        {
-            acc_true[j].push(dot(&a.axis, &k.specific_force_at(&a.position_m)));
-        }
-    };
+            .map(|(i, a)| accel::AccelSim::new(a, fs, seed, ACCEL_STREAM_BASE + i as u64, &k0))
+            .collect();
+        Ok(Simulation {
+            platform,
+            options: *options,
+            fs,
+            n,
+            next: 0,
+            traj,
+            k0,
+            gyros,
+            accels,
+            axis_idx: platform.axes.iter().map(|a| a.index()).collect(),
+        })
+    }
 
-    progress.start(n as u64, "simulating");
-    let mut reported = 0usize;
-    for (g, out) in gyros.iter_mut().zip(gyro_out.iter_mut()) {
-        out.push(g.first());
+    /// Samples in the whole record.
+    pub fn len(&self) -> usize {
+        self.n
     }
-    for (a, out) in accels.iter_mut().zip(acc_out.iter_mut()) {
-        out.push(a.first());
-    }
-    record_truth(&k0, &mut rate_out, &mut alpha_out, &mut acc_true);
-    for k in 1..n {
-        let km = traj.advance();
-        let k1 = traj.advance();
-        for (g, out) in gyros.iter_mut().zip(gyro_out.iter_mut()) {
-            out.push(g.step(&k0, &km, &k1));
-        }
-        for (a, out) in accels.iter_mut().zip(acc_out.iter_mut()) {
-            out.push(a.step(&k0, &km, &k1));
-        }
-        record_truth(&k1, &mut rate_out, &mut alpha_out, &mut acc_true);
-        k0 = k1;
-        if k % PROGRESS_CHUNK == 0 {
-            progress.advance(PROGRESS_CHUNK as u64);
-            reported += PROGRESS_CHUNK;
-        }
-    }
-    progress.advance((n - reported) as u64);
-    progress.finish();
 
-    let channel = |name: &str, column: &str, values: Vec<f64>| SensorChannel {
-        name: name.to_string(),
-        column: column.to_string(),
-        values,
-    };
-    Ok(SimOutput {
-        sample_rate_hz: fs,
-        options: *options,
-        gyros: platform
-            .gyros
-            .iter()
-            .zip(gyro_out)
-            .map(|(g, v)| channel(&g.name, &g.column, v))
-            .collect(),
-        accelerometers: platform
-            .accelerometers
-            .iter()
-            .zip(acc_out)
-            .map(|(a, v)| channel(&a.name, &a.column, v))
-            .collect(),
-        rate_true_rad_s: platform
-            .axes
-            .iter()
-            .zip(rate_out)
-            .map(|(a, values)| AxisChannel { axis: *a, values })
-            .collect(),
-        accel_true_rad_s2: platform
-            .axes
-            .iter()
-            .zip(alpha_out)
-            .map(|(a, values)| AxisChannel { axis: *a, values })
-            .collect(),
-        accel_reading_true_m_s2: platform
-            .accelerometers
-            .iter()
-            .zip(acc_true)
-            .map(|(a, v)| channel(&a.name, &truth_column(&a.column), v))
-            .collect(),
-    })
+    /// Whether the record has no samples (never: a record has at least one).
+    pub fn is_empty(&self) -> bool {
+        self.n == 0
+    }
+
+    /// Samples not yet given out.
+    pub fn remaining(&self) -> usize {
+        self.n - self.next
+    }
+
+    /// The next `rows` samples (fewer at the end of the record, none after it), reporting
+    /// each [`PROGRESS_CHUNK`] samples to `progress` (started by the caller).
+    pub fn next_block(&mut self, rows: usize, progress: &dyn Progress) -> SimOutput {
+        let rows = rows.min(self.remaining());
+        let first = self.next;
+        let platform = self.platform;
+        let with_rows = |count: usize| -> Vec<Vec<f64>> {
+            (0..count).map(|_| Vec::with_capacity(rows)).collect()
+        };
+        let mut gyro_out = with_rows(self.gyros.len());
+        let mut acc_out = with_rows(self.accels.len());
+        let mut rate_out = with_rows(self.axis_idx.len());
+        let mut alpha_out = with_rows(self.axis_idx.len());
+        let mut acc_true = with_rows(if self.options.accel_truth {
+            self.accels.len()
+        } else {
+            0
+        });
+        let axis_idx = &self.axis_idx;
+        let record_truth = |k: &Kinematics,
+                            rate_out: &mut Vec<Vec<f64>>,
+                            alpha_out: &mut Vec<Vec<f64>>,
+                            acc_true: &mut Vec<Vec<f64>>| {
+            for (j, &ax) in axis_idx.iter().enumerate() {
+                rate_out[j].push(k.rate_rad_s[ax]);
+                alpha_out[j].push(k.accel_rad_s2[ax]);
+            }
+            for (j, a) in platform
+                .accelerometers
+                .iter()
+                .enumerate()
+                .take(acc_true.len())
+            {
+                acc_true[j].push(dot(&a.axis, &k.specific_force_at(&a.position_m)));
+            }
+        };
+        let mut unreported = 0usize;
+        for k in first..first + rows {
+            if k == 0 {
+                // The first sample: the sensors' outputs at rest in the initial motion.
+                for (g, out) in self.gyros.iter_mut().zip(gyro_out.iter_mut()) {
+                    out.push(g.first());
+                }
+                for (a, out) in self.accels.iter_mut().zip(acc_out.iter_mut()) {
+                    out.push(a.first());
+                }
+                record_truth(&self.k0, &mut rate_out, &mut alpha_out, &mut acc_true);
+            } else {
+                let km = self.traj.advance();
+                let k1 = self.traj.advance();
+                for (g, out) in self.gyros.iter_mut().zip(gyro_out.iter_mut()) {
+                    out.push(g.step(&self.k0, &km, &k1));
+                }
+                for (a, out) in self.accels.iter_mut().zip(acc_out.iter_mut()) {
+                    out.push(a.step(&self.k0, &km, &k1));
+                }
+                record_truth(&k1, &mut rate_out, &mut alpha_out, &mut acc_true);
+                self.k0 = k1;
+            }
+            unreported += 1;
+            if unreported == PROGRESS_CHUNK {
+                progress.advance(PROGRESS_CHUNK as u64);
+                unreported = 0;
+            }
+        }
+        progress.advance(unreported as u64);
+        self.next += rows;
+
+        let channel = |name: &str, column: &str, values: Vec<f64>| SensorChannel {
+            name: name.to_string(),
+            column: column.to_string(),
+            values,
+        };
+        SimOutput {
+            sample_rate_hz: self.fs,
+            first_sample: first,
+            options: self.options,
+            gyros: platform
+                .gyros
+                .iter()
+                .zip(gyro_out)
+                .map(|(g, v)| channel(&g.name, &g.column, v))
+                .collect(),
+            accelerometers: platform
+                .accelerometers
+                .iter()
+                .zip(acc_out)
+                .map(|(a, v)| channel(&a.name, &a.column, v))
+                .collect(),
+            rate_true_rad_s: platform
+                .axes
+                .iter()
+                .zip(rate_out)
+                .map(|(a, values)| AxisChannel { axis: *a, values })
+                .collect(),
+            accel_true_rad_s2: platform
+                .axes
+                .iter()
+                .zip(alpha_out)
+                .map(|(a, values)| AxisChannel { axis: *a, values })
+                .collect(),
+            accel_reading_true_m_s2: platform
+                .accelerometers
+                .iter()
+                .zip(acc_true)
+                .map(|(a, v)| channel(&a.name, &truth_column(&a.column), v))
+                .collect(),
+        }
+    }
 }
 
 /// Column name of an accelerometer's noise-free reading: `acc_1` → `acc_true_1`, else
@@ -425,5 +505,107 @@ pub fn truth_column(column: &str) -> String {
     match column.strip_prefix("acc_") {
         Some(rest) => format!("acc_true_{rest}"),
         None => format!("{column}_true"),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::progress::NoProgress;
+    use motion::{Tone, Waveform};
+
+    /// Bitwise equality of two records' samples (NaN-safe), channel by channel.
+    fn same_bits(a: &SimOutput, b: &SimOutput) {
+        let chans = |o: &SimOutput| -> Vec<Vec<u64>> {
+            o.gyros
+                .iter()
+                .chain(&o.accelerometers)
+                .chain(&o.accel_reading_true_m_s2)
+                .map(|c| c.values.iter().map(|v| v.to_bits()).collect())
+                .chain(
+                    o.rate_true_rad_s
+                        .iter()
+                        .chain(&o.accel_true_rad_s2)
+                        .map(|c| c.values.iter().map(|v| v.to_bits()).collect()),
+                )
+                .collect()
+        };
+        assert_eq!(chans(a), chans(b));
+        let times =
+            |o: &SimOutput| -> Vec<u64> { (0..o.len()).map(|k| o.time_s(k).to_bits()).collect() };
+        assert_eq!(times(a), times(b));
+    }
+
+    /// Blocks of `rows` samples put end to end.
+    fn in_blocks(
+        platform: &Platform,
+        motion: &Motion,
+        options: &SimOptions,
+        rows: usize,
+    ) -> SimOutput {
+        let mut sim = Simulation::new(platform, motion, options).unwrap();
+        let mut whole = sim.next_block(rows, &NoProgress);
+        assert_eq!(whole.first_sample, 0);
+        while sim.remaining() > 0 {
+            let block = sim.next_block(rows, &NoProgress);
+            assert_eq!(block.first_sample, whole.len());
+            assert_eq!(block.len(), rows.min(sim.len() - whole.len()));
+            let append = |to: &mut Vec<SensorChannel>, from: Vec<SensorChannel>| {
+                for (t, f) in to.iter_mut().zip(from) {
+                    t.values.extend(f.values);
+                }
+            };
+            append(&mut whole.gyros, block.gyros);
+            append(&mut whole.accelerometers, block.accelerometers);
+            append(
+                &mut whole.accel_reading_true_m_s2,
+                block.accel_reading_true_m_s2,
+            );
+            for (t, f) in whole.rate_true_rad_s.iter_mut().zip(block.rate_true_rad_s) {
+                t.values.extend(f.values);
+            }
+            for (t, f) in whole
+                .accel_true_rad_s2
+                .iter_mut()
+                .zip(block.accel_true_rad_s2)
+            {
+                t.values.extend(f.values);
+            }
+        }
+        assert!(sim.next_block(rows, &NoProgress).is_empty());
+        whole
+    }
+
+    /// The blocks of a run give the whole record's bits, whatever the block length (the
+    /// sensors' states, the noise streams and the motion carry over), for an analytic motion,
+    /// a random one and the accelerometers' truth.
+    #[test]
+    fn blocks_give_the_bits_of_the_whole_record() {
+        let platform = Platform::paper_default();
+        let mut sine = Motion::stationary();
+        sine.rate_rad_s[0] = Waveform::MultiSine {
+            tones: vec![Tone {
+                amplitude: 0.03,
+                frequency_hz: 15.0,
+                phase_rad: 0.0,
+            }],
+            offset: 0.0,
+        };
+        let mut random = Motion::stationary();
+        random.rate_rad_s[1] = Waveform::Random {
+            psd: vec![(0.1, 1e-4), (50.0, 1e-6)],
+        };
+        for motion in [Motion::stationary(), sine, random] {
+            let options = SimOptions {
+                duration_s: 3.0,
+                seed: 9,
+                accel_truth: true,
+            };
+            let whole = simulate(&platform, &motion, &options, &NoProgress).unwrap();
+            assert_eq!(whole.len(), 2400);
+            for rows in [1, 37, 1000, 2400, 5000] {
+                same_bits(&in_blocks(&platform, &motion, &options, rows), &whole);
+            }
+        }
     }
 }

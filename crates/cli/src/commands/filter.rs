@@ -39,7 +39,7 @@ use gyroaid_core::Axis;
 use gyroaid_core::units::RAD_PER_DEG;
 
 use super::Context;
-use crate::export::results::FilterResult;
+use crate::export::results::{FilterResult, LogShape};
 use crate::export::{csv, html, text};
 use crate::fleet::{self, FleetArgs, Kind};
 use crate::io::columnar_out::TableFormat;
@@ -49,7 +49,9 @@ use crate::io::log::{
 };
 use crate::io::output::{Outputs, is_stdout};
 use crate::io::platform::{load_platform, platform_at_rate};
-use crate::io::{ColumnRequest, Input, Quantity};
+use crate::io::{ColumnRequest, Input, Quantity, TimeReport};
+
+mod streamed;
 
 /// `--objective` of the model filter.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
@@ -140,6 +142,12 @@ pub struct Args {
     /// as a plain number in its own unit and binned over its range in the log.
     #[arg(long, value_name = "COLUMN", requires = "report")]
     pub throttle_column: Option<String>,
+    /// Read the whole log into memory even where the job streams. A CSV log (plain or gzip)
+    /// filtered by `butterworth`, `pt1`, `raw`, `kalman` or `bias-aware` into a file, without
+    /// `--report`, is read, filtered and written in blocks, in the memory of a block; every
+    /// other job reads the whole log. Both give the same file and summary.
+    #[arg(long)]
+    pub in_memory: bool,
     /// How the log is read.
     #[command(flatten)]
     pub read: PlatformLogArgs,
@@ -217,71 +225,181 @@ pub fn run(args: &Args, ctx: &Context) -> anyhow::Result<()> {
     };
     requests.extend(throttle.iter().cloned());
 
-    let progress = ctx.progress();
-    let table = read_platform_log(&input, &requests, &platform, &args.read, progress.as_ref())?;
-    let (platform, rate_note) = platform_at_rate(&platform, table.sample_rate_hz);
-    let mut notes: Vec<String> = rate_note.into_iter().collect();
-    if table.time_report.has_defects() {
-        let policy = args.read.options(&platform)?.time_policy;
-        notes.push(format!(
-            "time stamps: {}",
-            table.time_report.summary(&policy)
-        ));
-    }
-    let column = |r: &ColumnRequest| table.values(&r.name).unwrap_or(&[]);
-    let gyro_records: Vec<GyroRecord<'_>> = gyros
-        .iter()
-        .map(|(axis, r)| GyroRecord {
-            axis: *axis,
-            column: &r.spec,
-            rate_rad_s: column(r),
-        })
-        .collect();
-    let acceleration = if !alphas.is_empty() {
-        Acceleration::Records(
-            alphas
-                .iter()
-                .map(|(axis, r)| AlphaRecord {
-                    axis: *axis,
-                    column: &r.spec,
-                    alpha_rad_s2: column(r),
-                })
-                .collect(),
-        )
-    } else if kalman {
-        Acceleration::Array {
-            columns: accels.iter().map(|r| r.spec.as_str()).collect(),
-            accel_m_s2: accels.iter().map(column).collect(),
-        }
-    } else {
-        Acceleration::None
+    let job = Job {
+        platform,
+        spec,
+        kalman,
+        gyros,
+        alphas,
+        accels,
+        throttle,
+        requests,
     };
+    if streamed::chosen(args, &input, &job.spec) && streamed::run(args, ctx, &input, &job)? {
+        return Ok(());
+    }
+    run_in_memory(args, ctx, &input, &job)
+}
 
-    let noise = noise_origin(args, kalman, &platform, progress.as_ref())?;
-    drop(progress);
+/// What `filter` reads and runs, fixed by the flags and the platform before the log is read.
+struct Job {
+    /// The platform as loaded (its rate is the file's; the log's comes with the read).
+    platform: Platform,
+    spec: FilterSpec,
+    /// Whether the filter fuses the angular acceleration.
+    kalman: bool,
+    gyros: Vec<(Axis, ColumnRequest)>,
+    alphas: Vec<(Axis, ColumnRequest)>,
+    accels: Vec<ColumnRequest>,
+    throttle: Option<ColumnRequest>,
+    /// Every column read, in this order: gyros, alphas, accelerometers, throttle.
+    requests: Vec<ColumnRequest>,
+}
 
-    let filtered = log_filter::filter_log(&LogFilterInput {
-        platform: &platform,
-        filter: spec,
-        jerk_density_rad_s3_rt_hz: args.jerk_density.map(|j| j * RAD_PER_DEG),
-        low_pass_from_platform: args.filter.as_deref().is_none_or(|f| {
-            ["butterworth", "bw", "pt1"].contains(&f.trim().to_ascii_lowercase().as_str())
-        }),
-        gyros: &gyro_records,
-        acceleration,
-        noise,
-        figures: args.report.is_some(),
-        throttle: throttle.as_ref().map(|r| (r.spec.as_str(), column(r))),
-    })
-    .map_err(|e| match e {
+impl Job {
+    /// The gyro records and the angular acceleration of the filter's input, `column` giving
+    /// each request's values (its index in [`Job::requests`] beside it).
+    fn records<'a>(
+        &'a self,
+        column: &dyn Fn(&ColumnRequest, usize) -> &'a [f64],
+    ) -> (Vec<GyroRecord<'a>>, Acceleration<'a>) {
+        let (n_gyros, n_alphas) = (self.gyros.len(), self.alphas.len());
+        let gyro_records = self
+            .gyros
+            .iter()
+            .enumerate()
+            .map(|(i, (axis, r))| GyroRecord {
+                axis: *axis,
+                column: &r.spec,
+                rate_rad_s: column(r, i),
+            })
+            .collect();
+        let acceleration = if !self.alphas.is_empty() {
+            Acceleration::Records(
+                self.alphas
+                    .iter()
+                    .enumerate()
+                    .map(|(i, (axis, r))| AlphaRecord {
+                        axis: *axis,
+                        column: &r.spec,
+                        alpha_rad_s2: column(r, n_gyros + i),
+                    })
+                    .collect(),
+            )
+        } else if self.kalman {
+            Acceleration::Array {
+                columns: self.accels.iter().map(|r| r.spec.as_str()).collect(),
+                accel_m_s2: self
+                    .accels
+                    .iter()
+                    .enumerate()
+                    .map(|(i, r)| column(r, n_gyros + n_alphas + i))
+                    .collect(),
+            }
+        } else {
+            Acceleration::None
+        };
+        (gyro_records, acceleration)
+    }
+
+    /// The filter's input: `platform` at the log's rate, the records of [`Job::records`].
+    #[allow(clippy::too_many_arguments)]
+    fn input<'a>(
+        &'a self,
+        args: &Args,
+        platform: &'a Platform,
+        gyros: &'a [GyroRecord<'a>],
+        acceleration: Acceleration<'a>,
+        noise: NoiseOrigin,
+        throttle: Option<(&'a str, &'a [f64])>,
+    ) -> LogFilterInput<'a> {
+        LogFilterInput {
+            platform,
+            filter: self.spec.clone(),
+            jerk_density_rad_s3_rt_hz: args.jerk_density.map(|j| j * RAD_PER_DEG),
+            low_pass_from_platform: args.filter.as_deref().is_none_or(|f| {
+                ["butterworth", "bw", "pt1"].contains(&f.trim().to_ascii_lowercase().as_str())
+            }),
+            gyros,
+            acceleration,
+            noise,
+            figures: args.report.is_some(),
+            throttle,
+        }
+    }
+}
+
+/// The filter's errors in the words of the command line.
+fn usage_error(e: LogFilterError) -> UsageError {
+    match e {
         LogFilterError::SpecNoise { .. } => {
             UsageError(format!("{e}; give --r-deg2-s2 and --q-deg2-s4"))
         }
         e => UsageError(e.to_string()),
-    })?;
+    }
+}
+
+/// The notes of the reading: a rate other than the platform file's, time-stamp defects.
+fn read_notes(
+    args: &Args,
+    platform: &Platform,
+    rate_note: Option<String>,
+    report: &TimeReport,
+) -> anyhow::Result<Vec<String>> {
+    let mut notes: Vec<String> = rate_note.into_iter().collect();
+    if report.has_defects() {
+        let policy = args.read.options(platform)?.time_policy;
+        notes.push(format!("time stamps: {}", report.summary(&policy)));
+    }
+    Ok(notes)
+}
+
+/// Commits the outputs and prints the summary (on standard error when the CSV went to
+/// standard output).
+fn finish(args: &Args, ctx: &Context, files: Outputs, result: &FilterResult) -> anyhow::Result<()> {
+    if is_stdout(&args.out) {
+        files.commit()?;
+        // The CSV is on standard output: the summary goes to standard error.
+        ctx.say(text::filter(result).trim_end());
+    } else {
+        ctx.finish(files, result, || text::filter(result))?;
+    }
+    Ok(())
+}
+
+/// The whole log in memory: read, filter ([`log_filter::filter_log`]), report, write.
+fn run_in_memory(args: &Args, ctx: &Context, input: &Input, job: &Job) -> anyhow::Result<()> {
+    let progress = ctx.progress();
+    let table = read_platform_log(
+        input,
+        &job.requests,
+        &job.platform,
+        &args.read,
+        progress.as_ref(),
+    )?;
+    let (platform, rate_note) = platform_at_rate(&job.platform, table.sample_rate_hz);
+    let notes = read_notes(args, &platform, rate_note, &table.time_report)?;
+    let column = |r: &ColumnRequest, _: usize| table.values(&r.name).unwrap_or(&[]);
+    let (gyro_records, acceleration) = job.records(&column);
+    let noise = noise_origin(args, job.kalman, &platform, progress.as_ref())?;
+    drop(progress);
+
+    let throttle = job
+        .throttle
+        .as_ref()
+        .map(|r| (r.spec.as_str(), column(r, 0)));
+    let filtered = log_filter::filter_log(&job.input(
+        args,
+        &platform,
+        &gyro_records,
+        acceleration,
+        noise,
+        throttle,
+    ))
+    .map_err(usage_error)?;
     let result = FilterResult::new(
         &filtered,
-        &table,
+        LogShape::of(&table),
         &platform.name,
         args.out.display().to_string(),
         args.report.as_ref().map(|p| p.display().to_string()),
@@ -300,14 +418,7 @@ pub fn run(args: &Args, ctx: &Context) -> anyhow::Result<()> {
         })?,
         None => files.write_data(&args.out, |w| csv::filtered_log(w, &table, &filtered))?,
     }
-    if to_stdout {
-        files.commit()?;
-        // The CSV is on standard output: the summary goes to standard error.
-        ctx.say(text::filter(&result).trim_end());
-    } else {
-        ctx.finish(files, &result, || text::filter(&result))?;
-    }
-    Ok(())
+    finish(args, ctx, files, &result)
 }
 
 /// Where `R` and `Q` come from: the first of `--r-deg2-s2`/`--q-deg2-s4`, `--paper-literal`,

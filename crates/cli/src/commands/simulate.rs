@@ -10,7 +10,7 @@ use std::path::PathBuf;
 
 use anyhow::Context as _;
 use gyroaid_analysis::sim::motion::{Motion, MotionFile, Tone, Waveform};
-use gyroaid_analysis::sim::{self, ColumnData, SimOptions};
+use gyroaid_analysis::sim::{self, ColumnData, SimOptions, SimOutput, Simulation};
 use gyroaid_core::Axis;
 use gyroaid_core::units::RAD_PER_DEG;
 
@@ -21,6 +21,7 @@ use crate::io::columnar_out::TableFormat;
 use crate::io::exit::UsageError;
 use crate::io::output::{Outputs, is_gzip, is_stdout};
 use crate::io::platform::load_platform;
+use crate::io::sink::RunError;
 
 /// Flags of `gyroaid simulate`.
 #[derive(Debug, clap::Args)]
@@ -133,10 +134,14 @@ fn motion_from_args(args: &Args) -> anyhow::Result<(Motion, String)> {
     Ok((motion, format!("sine rate: {}", words.join(", "))))
 }
 
-/// The most samples `simulate` writes in one run.
-pub const MAX_SAMPLES: usize = 40_000_000;
+/// Samples simulated and written per block: the memory of a run whatever its duration (a
+/// random motion excepted, [`sim::Simulation`]); the columnar sinks' block, so that a table
+/// gets the batches it got when it was written whole.
+const BLOCK_SAMPLES: usize = crate::io::columnar_out::BLOCK_ROWS;
 
-/// Runs the simulation and writes the log: validate → [`sim::simulate`] → export.
+/// Runs the simulation and writes the log block by block: validate → [`sim::Simulation`] →
+/// export. The blocks give the file [`sim::simulate`] and [`csv::simulated_log`] give for the
+/// whole record, byte for byte.
 pub fn run(args: &Args, ctx: &Context) -> anyhow::Result<()> {
     let to_stdout = is_stdout(&args.out);
     if to_stdout && ctx.json {
@@ -154,12 +159,13 @@ pub fn run(args: &Args, ctx: &Context) -> anyhow::Result<()> {
         .into());
     }
     let platform = load_platform(args.platform.as_deref())?.platform;
-    // Checked before allocating: the log is held in memory, about 75 bytes a sample.
     let samples = (args.duration * platform.sample_rate_hz).round();
-    if samples > MAX_SAMPLES as f64 {
+    if samples > sim::MAX_SAMPLES as f64 {
         return Err(UsageError(format!(
-            "--duration {} s is {samples} samples at {} Hz; at most {MAX_SAMPLES} samples (about 3 GB of memory) are simulated at once: simulate shorter records",
-            args.duration, platform.sample_rate_hz
+            "--duration {} s is {samples} samples at {} Hz; at most {} samples (2³¹) are simulated in one run: simulate shorter records",
+            args.duration,
+            platform.sample_rate_hz,
+            sim::MAX_SAMPLES
         ))
         .into());
     }
@@ -169,27 +175,51 @@ pub fn run(args: &Args, ctx: &Context) -> anyhow::Result<()> {
         seed: args.seed,
         accel_truth: args.accel_truth,
     };
+    let mut simulation =
+        Simulation::new(&platform, &motion, &options).context("simulating the platform")?;
+    let n = simulation.len();
     let progress = ctx.progress();
-    let output = sim::simulate(&platform, &motion, &options, progress.as_ref())
-        .context("simulating the platform")?;
-    drop(progress);
-    // A motion too large for f64 (`--sine x:1e308:1`) gives infinite or NaN samples: refused,
-    // not written.
-    for c in output.columns() {
-        let ColumnData::Samples(values) = c.data else {
-            continue;
-        };
-        if let Some(i) = values.iter().position(|v| !(v * c.scale).is_finite()) {
-            return Err(UsageError(format!(
-                "the simulated column {} is not finite at sample {i} (t = {} s): the motion is too large for the arithmetic; use smaller amplitudes",
-                c.header(),
-                i as f64 / platform.sample_rate_hz
-            ))
-            .into());
+    progress.start(n as u64, "simulating");
+    let mut columns = Vec::new();
+    let mut failure = RunError::default();
+    // The next block, refused when a sample is not finite.
+    let mut next_block = || -> anyhow::Result<Option<SimOutput>> {
+        if simulation.remaining() == 0 {
+            return Ok(None);
         }
-    }
+        let block = simulation.next_block(BLOCK_SAMPLES, progress.as_ref());
+        check_finite(&block, platform.sample_rate_hz)?;
+        if columns.is_empty() {
+            columns = block.columns().iter().map(|c| c.header()).collect();
+        }
+        Ok(Some(block))
+    };
+    let mut files = Outputs::new();
+    let written = match TableFormat::of(&args.out) {
+        Some(format) => files.write_table(&args.out, format, |sink| {
+            while let Some(block) = failure.pass(&args.out, next_block())? {
+                csv::simulated_log_table(sink, &block)?;
+            }
+            Ok(())
+        }),
+        None => files.write_data(&args.out, |w| {
+            let mut first = true;
+            while let Some(block) = failure
+                .pass(&args.out, next_block())
+                .map_err(std::io::Error::other)?
+            {
+                if std::mem::take(&mut first) {
+                    csv::simulated_log_header(w, &block)?;
+                }
+                csv::simulated_log_rows(w, &block)?;
+            }
+            Ok(())
+        }),
+    };
+    failure.outcome(written)?;
+    progress.finish();
+    drop(progress);
 
-    let n = output.len();
     let result = SimulateResult {
         platform: platform.name.clone(),
         sample_rate_hz: platform.sample_rate_hz,
@@ -197,17 +227,10 @@ pub fn run(args: &Args, ctx: &Context) -> anyhow::Result<()> {
         duration_s: n.saturating_sub(1) as f64 / platform.sample_rate_hz,
         seed: args.seed,
         motion: motion_words,
-        columns: output.columns().iter().map(|c| c.header()).collect(),
+        columns,
         out: args.out.display().to_string(),
         gzip: is_gzip(&args.out),
     };
-    let mut files = Outputs::new();
-    match TableFormat::of(&args.out) {
-        Some(format) => files.write_table(&args.out, format, |sink| {
-            csv::simulated_log_table(sink, &output)
-        })?,
-        None => files.write_data(&args.out, |w| csv::simulated_log(w, &output))?,
-    }
     files.commit_then(|_| {
         if ctx.json {
             crate::io::json::print_json(&result)
@@ -225,6 +248,25 @@ pub fn run(args: &Args, ctx: &Context) -> anyhow::Result<()> {
             result.platform,
             args.out.display()
         ));
+    }
+    Ok(())
+}
+
+/// Refuses a block with a sample that is not finite: a motion too large for f64
+/// (`--sine x:1e308:1`) gives infinite or NaN samples, which are not written.
+fn check_finite(block: &SimOutput, sample_rate_hz: f64) -> Result<(), UsageError> {
+    for c in block.columns() {
+        let ColumnData::Samples(values) = c.data else {
+            continue;
+        };
+        if let Some(i) = values.iter().position(|v| !(v * c.scale).is_finite()) {
+            let i = block.first_sample + i;
+            return Err(UsageError(format!(
+                "the simulated column {} is not finite at sample {i} (t = {} s): the motion is too large for the arithmetic; use smaller amplitudes",
+                c.header(),
+                i as f64 / sample_rate_hz
+            )));
+        }
     }
     Ok(())
 }

@@ -9,6 +9,7 @@ use gyroaid_analysis::log_filter::FilteredLog;
 use gyroaid_analysis::reproduce::Reproduction;
 use gyroaid_analysis::sim::{ColumnData, SimOutput};
 use gyroaid_analysis::stabilize::StabilizeReport;
+use gyroaid_core::Axis;
 use gyroaid_core::units::DEG_PER_RAD;
 
 use super::results::{DelayResult, NoiseResult};
@@ -18,7 +19,7 @@ use crate::io::atomic::OutputDir;
 use crate::io::columnar_out::write_in_blocks;
 use crate::io::csv_out::{CsvColumn, check_columns, format_f64, write_csv};
 use crate::io::sink::TableSink;
-use crate::io::{Quantity, Table, Unit};
+use crate::io::{Column, Quantity, Table, Unit};
 
 /// `gyroaid filter`'s log: `t[s]`, every column read (rates in deg/s, angular accelerations in
 /// deg/s², accelerations in m/s²), the angular acceleration solved from the array
@@ -46,30 +47,70 @@ fn with_filtered_columns<R>(
     use_columns: impl FnOnce(&[CsvColumn<'_>]) -> R,
 ) -> R {
     let times = table.times_s();
-    let alpha_names: Vec<String> = log
+    let rows = FilteredRows {
+        times_s: &times,
+        read: table
+            .columns
+            .iter()
+            .map(|c| (c, c.values.as_slice()))
+            .collect(),
+        alpha_from_array_rad_s2: &log.alpha_from_array_rad_s2,
+        outputs_rad_s: &log.outputs_rad_s,
+    };
+    let axes: Vec<Axis> = log.axes.iter().map(|a| a.axis).collect();
+    with_filtered_rows(&rows, &log.stem, &axes, use_columns)
+}
+
+/// Rows of [`filtered_log`]: the whole log, or one block of a streamed run.
+pub struct FilteredRows<'a> {
+    /// The time of every row, s.
+    pub times_s: &'a [f64],
+    /// The columns read (names, units and quantities) and their values in these rows, SI.
+    pub read: Vec<(&'a Column, &'a [f64])>,
+    /// The angular acceleration solved from the array, rad/s², per axis (or none).
+    pub alpha_from_array_rad_s2: &'a [(Axis, Vec<f64>)],
+    /// The filtered rate of every axis, rad/s.
+    pub outputs_rad_s: &'a [Vec<f64>],
+}
+
+/// The rows of a streamed `filter` run written to `sink`: the columns of [`filtered_log`],
+/// the output columns named by `stem` and `axes` ([`FilteredLog::stem`], the axes filtered).
+pub fn filtered_block(
+    sink: &mut dyn TableSink,
+    rows: &FilteredRows<'_>,
+    stem: &str,
+    axes: &[Axis],
+) -> Result<(), OutputError> {
+    with_filtered_rows(rows, stem, axes, |columns| sink.write_block(columns))
+}
+
+/// Calls `use_columns` with the columns of [`filtered_log`] for `rows`.
+fn with_filtered_rows<R>(
+    rows: &FilteredRows<'_>,
+    stem: &str,
+    axes: &[Axis],
+    use_columns: impl FnOnce(&[CsvColumn<'_>]) -> R,
+) -> R {
+    let alpha_names: Vec<String> = rows
         .alpha_from_array_rad_s2
         .iter()
         .map(|(a, _)| format!("alpha_array_{a}"))
         .collect();
-    let out_names: Vec<String> = log
-        .axes
-        .iter()
-        .map(|a| format!("rate_{}_{}", log.stem, a.axis))
-        .collect();
-    let mut csv: Vec<CsvColumn<'_>> = vec![CsvColumn::new("t", Unit::Second, &times)];
-    for c in &table.columns {
+    let out_names: Vec<String> = axes.iter().map(|a| format!("rate_{stem}_{a}")).collect();
+    let mut csv: Vec<CsvColumn<'_>> = vec![CsvColumn::new("t", Unit::Second, rows.times_s)];
+    for (c, values) in &rows.read {
         let unit = match c.quantity {
             Quantity::AngularRate => Unit::DegPerSecond,
             Quantity::AngularAcceleration => Unit::DegPerSecond2,
             Quantity::Acceleration => Unit::MeterPerSecond2,
             _ => c.unit,
         };
-        csv.push(CsvColumn::new(&c.name, unit, &c.values));
+        csv.push(CsvColumn::new(&c.name, unit, values));
     }
-    for (name, (_, v)) in alpha_names.iter().zip(&log.alpha_from_array_rad_s2) {
+    for (name, (_, v)) in alpha_names.iter().zip(rows.alpha_from_array_rad_s2) {
         csv.push(CsvColumn::new(name, Unit::DegPerSecond2, v));
     }
-    for (name, v) in out_names.iter().zip(&log.outputs_rad_s) {
+    for (name, v) in out_names.iter().zip(rows.outputs_rad_s) {
         csv.push(CsvColumn::new(name, Unit::DegPerSecond, v));
     }
     use_columns(&csv)
@@ -540,13 +581,22 @@ pub fn simulated_log_table(
 
 /// `gyroaid simulate`'s log, as CSV.
 pub fn simulated_log(w: &mut dyn Write, output: &SimOutput) -> io::Result<()> {
+    simulated_log_header(w, output)?;
+    simulated_log_rows(w, output)
+}
+
+/// The header line of [`simulated_log`].
+pub fn simulated_log_header(w: &mut dyn Write, output: &SimOutput) -> io::Result<()> {
+    let headers: Vec<String> = output.columns().iter().map(|c| c.header()).collect();
+    w.write_all(headers.join(",").as_bytes())?;
+    w.write_all(b"\n")
+}
+
+/// The rows of [`simulated_log`] (those of one block of a run in blocks).
+pub fn simulated_log_rows(w: &mut dyn Write, output: &SimOutput) -> io::Result<()> {
     let columns = output.columns();
-    let headers: Vec<String> = columns.iter().map(|c| c.header()).collect();
     let mut buf = ryu::Buffer::new();
     let mut line = String::with_capacity(24 * columns.len());
-    line.push_str(&headers.join(","));
-    line.push('\n');
-    w.write_all(line.as_bytes())?;
     for k in 0..output.len() {
         line.clear();
         for (i, c) in columns.iter().enumerate() {

@@ -36,6 +36,9 @@ pub struct FilterResult {
     pub duration_s: f64,
     /// What the time check found and did.
     pub time_report: TimeReport,
+    /// Whether the log was read, filtered and written in blocks (in the memory of a block)
+    /// rather than read whole (docs/cli.md, `filter`).
+    pub streamed: bool,
     /// Whether the input of every axis looks static (detrended RMS within 3 × the gyro's
     /// specified per-sample σ): the noise levels are then the sensor's noise.
     pub static_ish: bool,
@@ -49,12 +52,41 @@ pub struct FilterResult {
     pub notes: Vec<String>,
 }
 
+/// What [`FilterResult`] reports of the log filtered: a table in memory, or a streamed read.
+#[derive(Debug, Clone)]
+pub struct LogShape {
+    /// The input's display name.
+    pub source: String,
+    /// Rows filtered (after the time window).
+    pub samples: usize,
+    /// From the first to the last row filtered, s.
+    pub duration_s: f64,
+    /// The time check of the whole log.
+    pub time_report: TimeReport,
+    /// Whether the log was read, filtered and written in blocks.
+    pub streamed: bool,
+}
+
+impl LogShape {
+    /// The shape of a table read into memory.
+    pub fn of(table: &Table) -> Self {
+        LogShape {
+            source: table.source.clone(),
+            samples: table.len(),
+            duration_s: table.duration_s(),
+            time_report: table.time_report.clone(),
+            streamed: false,
+        }
+    }
+}
+
 impl FilterResult {
-    /// The filtered log `log` of `table` (read from `input` on `platform`), written to `out`
-    /// (and `report`); `notes` of the reading come before the analysis's.
+    /// The filtered log `log` of the log `table` describes (read from `input` on
+    /// `platform`), written to `out` (and `report`); `notes` of the reading come before the
+    /// analysis's.
     pub fn new(
         log: &FilteredLog,
-        table: &Table,
+        table: LogShape,
         platform: &str,
         out: String,
         report: Option<String>,
@@ -62,7 +94,7 @@ impl FilterResult {
     ) -> Self {
         notes.extend(log.notes.iter().cloned());
         FilterResult {
-            input: table.source.clone(),
+            input: table.source,
             platform: platform.to_string(),
             kind: log.spec.clone(),
             settings: log
@@ -73,9 +105,10 @@ impl FilterResult {
             noise_source: log.noise.as_ref().map(describe_noise),
             acceleration_source: log.acceleration.as_ref().map(describe_acceleration),
             sample_rate_hz: log.sample_rate_hz,
-            samples: table.len(),
-            duration_s: table.duration_s(),
-            time_report: table.time_report.clone(),
+            samples: table.samples,
+            duration_s: table.duration_s,
+            time_report: table.time_report,
+            streamed: table.streamed,
             static_ish: log.static_ish,
             axes: log.axes.clone(),
             out,

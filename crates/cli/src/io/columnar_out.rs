@@ -251,8 +251,8 @@ mod npy_sink {
 
     use super::{CsvColumn, OutputError, TableSink};
     use crate::io::atomic::WriteSeek;
-    use crate::io::sink::FixedColumns;
     use crate::io::csv_out::header_cell;
+    use crate::io::sink::FixedColumns;
 
     /// Width of the row count in the header: any `usize` fits.
     const COUNT_WIDTH: usize = 20;

@@ -131,7 +131,7 @@ pub fn write_csv(out: &mut dyn Write, columns: &[CsvColumn<'_>]) -> io::Result<(
 /// A [`TableSink`] writing CSV (the format of [`write_csv`]) to `out`: the header with the
 /// first block, then each block's rows; the blocks of a table give the bytes [`write_csv`]
 /// gives for the whole table.
-pub struct CsvSink<W: Write + Send> {
+pub struct CsvSink<W: Write> {
     out: W,
     /// The output's name, for messages.
     path: PathBuf,
@@ -140,7 +140,7 @@ pub struct CsvSink<W: Write + Send> {
     line: Vec<u8>,
 }
 
-impl<W: Write + Send> CsvSink<W> {
+impl<W: Write> CsvSink<W> {
     /// A sink writing to `out`; `path` names it in messages.
     pub fn new(out: W, path: impl Into<PathBuf>) -> Self {
         CsvSink {
@@ -167,7 +167,7 @@ impl<W: Write + Send> CsvSink<W> {
     }
 }
 
-impl<W: Write + Send> TableSink for CsvSink<W> {
+impl<W: Write> TableSink for CsvSink<W> {
     fn write_block(&mut self, columns: &[CsvColumn<'_>]) -> Result<(), OutputError> {
         if self.columns.check(&self.path, columns)? {
             let header = header_line(columns);

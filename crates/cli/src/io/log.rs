@@ -179,7 +179,7 @@ impl PlatformLogArgs {
     }
 
     /// The requests as read: with `--allow-missing`, non-finite samples are accepted.
-    fn requests(&self, requests: &[ColumnRequest]) -> Vec<ColumnRequest> {
+    pub fn requests(&self, requests: &[ColumnRequest]) -> Vec<ColumnRequest> {
         requests
             .iter()
             .map(|r| {
@@ -438,21 +438,11 @@ fn expand_range(spec: &str) -> Vec<String> {
 impl WindowArgs {
     /// Keeps the samples with `from ≤ t − t₀ ≤ to` (`--from`, `--to`).
     pub fn apply(&self, mut table: Table) -> anyhow::Result<Table> {
-        if self.from.is_none() && self.to.is_none() {
+        let Some((from, to)) = self.bounds()? else {
             return Ok(table);
-        }
+        };
         let times = table.times_s();
         let t0 = times.first().copied().unwrap_or(0.0);
-        let from = self.from.unwrap_or(f64::NEG_INFINITY);
-        let to = self.to.unwrap_or(f64::INFINITY);
-        if from.is_nan() || to.is_nan() || from >= to {
-            return Err(UsageError(format!(
-                "--from {} s must lie before --to {} s",
-                num(from),
-                num(to)
-            ))
-            .into());
-        }
         let start = times
             .iter()
             .position(|&t| t - t0 >= from)
@@ -463,13 +453,7 @@ impl WindowArgs {
             .map(|i| i + 1)
             .unwrap_or(0);
         if end <= start + 1 {
-            return Err(UsageError(format!(
-                "--from {} s / --to {} s leave no samples of the {:.3} s record",
-                num(from),
-                num(to),
-                table.duration_s()
-            ))
-            .into());
+            return Err(self.empty(table.duration_s()));
         }
         for c in &mut table.columns {
             c.values = c.values[start..end].to_vec();
@@ -482,6 +466,38 @@ impl WindowArgs {
             },
         };
         Ok(table)
+    }
+
+    /// `(from, to)`, s after the first sample (infinite where not given); `None` without
+    /// either flag; an error when they leave no interval.
+    pub fn bounds(&self) -> anyhow::Result<Option<(f64, f64)>> {
+        if self.from.is_none() && self.to.is_none() {
+            return Ok(None);
+        }
+        let from = self.from.unwrap_or(f64::NEG_INFINITY);
+        let to = self.to.unwrap_or(f64::INFINITY);
+        if from.is_nan() || to.is_nan() || from >= to {
+            return Err(UsageError(format!(
+                "--from {} s must lie before --to {} s",
+                num(from),
+                num(to)
+            ))
+            .into());
+        }
+        Ok(Some((from, to)))
+    }
+
+    /// The error of a window that keeps fewer than 2 samples of a record `duration_s` long.
+    pub fn empty(&self, duration_s: f64) -> anyhow::Error {
+        let from = self.from.unwrap_or(f64::NEG_INFINITY);
+        let to = self.to.unwrap_or(f64::INFINITY);
+        UsageError(format!(
+            "--from {} s / --to {} s leave no samples of the {:.3} s record",
+            num(from),
+            num(to),
+            duration_s
+        ))
+        .into()
     }
 }
 

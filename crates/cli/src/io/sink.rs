@@ -9,7 +9,7 @@ use super::units::Unit;
 /// A table written in blocks of rows. Every block has the same columns (names and units), in
 /// the same order; values are SI and written in each column's unit. The first block fixes the
 /// columns (a zero-row block is allowed and still fixes them).
-pub trait TableSink: Send {
+pub trait TableSink {
     /// Writes the next rows: `columns[k].values_si[i]` is row `i` of column `k`.
     fn write_block(&mut self, columns: &[CsvColumn<'_>]) -> Result<(), OutputError>;
     /// Ends the table (flushes, writes footers). Staged outputs become visible only when the
@@ -58,6 +58,37 @@ impl FixedColumns {
     /// Whether a first block came.
     pub fn is_fixed(&self) -> bool {
         self.0.is_some()
+    }
+}
+
+/// A run's own error (a read or analysis error mid-way) carried out of an output writer that
+/// passes only its own errors: [`RunError::pass`] inside the writer, [`RunError::outcome`]
+/// after it. The writer stops at the error and the transaction removes what it staged.
+#[derive(Debug, Default)]
+pub struct RunError(Option<anyhow::Error>);
+
+impl RunError {
+    /// `result`, its error kept here (an output error passes as it is) and stood for by a
+    /// refusal of `path` that ends the writer.
+    pub fn pass<T>(&mut self, path: &Path, result: anyhow::Result<T>) -> Result<T, OutputError> {
+        result.map_err(|e| match e.downcast::<OutputError>() {
+            Ok(e) => e,
+            Err(e) => {
+                self.0 = Some(e);
+                OutputError::Refused {
+                    path: path.to_path_buf(),
+                    why: "the run stopped".into(),
+                }
+            }
+        })
+    }
+
+    /// What the writer gave, the run's own error before the writer's.
+    pub fn outcome(self, written: Result<(), OutputError>) -> anyhow::Result<()> {
+        match self.0 {
+            Some(e) => Err(e),
+            None => Ok(written?),
+        }
     }
 }
 

@@ -561,7 +561,7 @@ fn signals_leave_no_temporary_files() {
     );
 }
 
-/// Limits checked before allocating: a sweep of 10⁹ points, a simulation of 2³¹ samples, and
+/// Limits checked before allocating: a sweep of 10⁹ points, a simulation of more than 2³¹ samples, and
 /// a motion whose samples overflow are refused with exit 2 (not an abort), writing nothing.
 #[test]
 fn limits_are_checked_before_allocating() {
@@ -578,8 +578,8 @@ fn limits_are_checked_before_allocating() {
             "at most 100000 points, got 1000000000",
         ),
         (
-            &["simulate", "--duration", "2684354.56", "--out", "s.csv"],
-            "at most 40000000 samples",
+            &["simulate", "--duration", "2684354.57", "--out", "s.csv"],
+            "at most 2147483648 samples",
         ),
         (
             &[

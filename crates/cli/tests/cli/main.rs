@@ -23,3 +23,4 @@ mod optimal_tools; // issue 13: `identify`, `tune` for the model filter, `optima
 mod report_render; // the report in headless Chromium
 mod report_svg; // the report's SVG and HTML without a browser
 mod report_views; // heat maps, the log colour bar, the filter report's spectrograms, throttle maps and delays
+mod streaming; // issue 18 item 1: `filter` and `simulate` in blocks give the in-memory files
