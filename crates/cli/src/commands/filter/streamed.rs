@@ -7,8 +7,9 @@
 //! output file (not standard output, which could not be taken back after a late error) and
 //! an input that can be read twice (a regular file) unless `--rate` is given. Everything else
 //! runs in memory, as does a log this path declines after looking at it (a flight-controller
-//! or columnar log, one whose time stamps the first pass refuses, a refused `--from`/`--to`):
-//! the in-memory path then reads it and gives its usual messages.
+//! or columnar log, one whose time stamps the first pass refuses, a refused `--from`/`--to`,
+//! one whose whole read measures another rate than the first pass): the in-memory path then
+//! reads it and gives its usual messages.
 //!
 //! The output is the in-memory path's, byte for byte, and so is the summary (the noise levels
 //! to 1e-12 relative, [`gyroaid_analysis::log_filter::stream`]): the filters are designed at
@@ -104,18 +105,18 @@ pub(super) fn run(args: &Args, ctx: &Context, input: &Input, job: &Job) -> anyho
             .time_report()
             .expect("the blocks were read to the end")
             .clone();
-        if report.sample_rate_hz.to_bits() != rate_hz.to_bits() {
-            anyhow::bail!(
-                "internal error: the filters were designed at {rate_hz} Hz and the log's rate is {} Hz",
-                report.sample_rate_hz
-            );
+        // The first pass read the time column alone; should the whole read have kept other
+        // rows (it checks more columns), its rate differs, and the log goes in memory.
+        if report.sample_rate_hz.to_bits() == rate_hz.to_bits() {
+            summary = Some(run.end(sink, blocks.source().to_string(), report)?);
         }
-        summary = Some(run.end(sink, blocks.source().to_string(), report)?);
         Ok(())
     })?;
     drop(blocks);
     drop(progress);
-    let (log, shape) = summary.expect("the run ended");
+    let Some((log, shape)) = summary else {
+        return Ok(false); // `files` goes, and takes what it staged
+    };
     let notes = read_notes(args, &platform, rate_note, &shape.time_report)?;
     let result = FilterResult::new(
         &log,
