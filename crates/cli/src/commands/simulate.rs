@@ -179,6 +179,18 @@ pub fn run(args: &Args, ctx: &Context) -> anyhow::Result<()> {
         Simulation::new(&platform, &motion, &options).context("simulating the platform")?;
     let n = simulation.len();
     let progress = ctx.progress();
+    if to_stdout {
+        // Standard output cannot take back a record refused late: a first pass checks it.
+        let mut check = Simulation::new(&platform, &motion, &options)?;
+        progress.start(n as u64, "checking the samples");
+        while check.remaining() > 0 {
+            check_finite(
+                &check.next_block(BLOCK_SAMPLES, progress.as_ref()),
+                platform.sample_rate_hz,
+            )?;
+        }
+        progress.finish();
+    }
     progress.start(n as u64, "simulating");
     let mut columns = Vec::new();
     let mut failure = RunError::default();

@@ -311,6 +311,7 @@ impl Run<'_> {
         sink: &mut dyn TableSink,
     ) -> anyhow::Result<()> {
         let waiting = out.outputs_rad_s.iter().all(Vec::is_empty) && !times_s.is_empty();
+        let design = self.filter.as_ref().expect("started").design();
         if waiting || !self.held.is_empty() {
             self.held
                 .extend(times_s, read, &out.alpha_from_array_rad_s2);
@@ -319,27 +320,25 @@ impl Run<'_> {
             }
             let held = std::mem::take(&mut self.held);
             let read: Vec<&[f64]> = held.read.iter().map(Vec::as_slice).collect();
-            return self.write_rows(&held.times_s, &read, &held.alpha, &out.outputs_rad_s, sink);
+            return write_rows(
+                &self.read,
+                design,
+                &held.times_s,
+                &read,
+                &held.alpha,
+                &out.outputs_rad_s,
+                sink,
+            );
         }
-        self.write_rows(
+        write_rows(
+            &self.read,
+            design,
             times_s,
             read,
             &out.alpha_from_array_rad_s2,
             &out.outputs_rad_s,
             sink,
         )
-    }
-
-    fn write_rows(
-        &self,
-        times_s: &[f64],
-        read: &[&[f64]],
-        alpha: &[(Axis, Vec<f64>)],
-        outputs: &[Vec<f64>],
-        sink: &mut dyn TableSink,
-    ) -> anyhow::Result<()> {
-        let design = self.filter.as_ref().expect("started").design();
-        write_rows(&self.read, design, times_s, read, alpha, outputs, sink)
     }
 
     /// Ends the log: the rows still held back, the summary of the whole log and the shape of
