@@ -4,14 +4,14 @@ against the whole log in memory (`--in-memory`) of the same binary, and the main
 Usage:
 
     /work/venv/bin/python bench/peers/filter_memory.py [--rows 100000000] [--runs 2]
-        [--filter SPEC] [--main PATH] [--keep DIR]
+        [--filter SPEC] [--ours PATH] [--main PATH] [--keep DIR]
 
 1. Checks the free disk space of the temporary folder (`df`; a row of the simulated log is
    about 120 bytes and a row of the filtered output about 200, so 10⁸ rows need 12 GB + 20 GB)
    and stops if it is short: then measure fewer rows (10⁷ and 3×10⁷: the streamed RSS is flat).
 2. Makes the log OUTSIDE the repository with one `gyroaid simulate` of this checkout
-   (`target/release/gyroaid`, built with `cargo build --release -p gyroaid`; it writes in
-   blocks), under `/usr/bin/time -v`: its peak RSS is printed too.
+   (`--ours`, default `target/release/gyroaid`, built with `cargo build --release -p
+   gyroaid`; it writes in blocks), under `/usr/bin/time -v`: its peak RSS is printed too.
 3. Runs `gyroaid filter LOG --filter SPEC --out OUT` of this checkout (streamed), the same
    with `--in-memory`, and the main binary (`--main`, default
    `/work/main/target/release/gyroaid`, skipped when missing), alternating, `--runs` times
@@ -59,6 +59,7 @@ def main():
     ap.add_argument("--rows", type=int, default=100_000_000)
     ap.add_argument("--runs", type=int, default=2)
     ap.add_argument("--filter", default="kalman")
+    ap.add_argument("--ours", default=OURS)
     ap.add_argument("--main", default="/work/main/target/release/gyroaid")
     ap.add_argument("--keep")
     args = ap.parse_args()
@@ -74,11 +75,12 @@ def main():
     log = os.path.join(folder, "long.csv")
     out = os.path.join(folder, "out.csv")
     try:
-        wall, rss_kb = timed([OURS, "-q", "simulate", "--duration", repr(args.rows / RATE_HZ),
+        ours = args.ours
+        wall, rss_kb = timed([ours, "-q", "simulate", "--duration", repr(args.rows / RATE_HZ),
                               "--seed", "18", "--out", log])
         print(f"simulate: {args.rows} rows, {os.path.getsize(log) / 1e9:.2f} GB in {wall:.1f} s, "
               f"peak RSS {rss_kb / 1024:.0f} MB")
-        runs = [("streamed", [OURS]), ("in memory", [OURS, "--in-memory"])]
+        runs = [("streamed", [ours]), ("in memory", [ours, "--in-memory"])]
         if os.path.exists(args.main):
             runs.append(("main", [args.main]))
         else:

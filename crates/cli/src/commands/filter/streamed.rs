@@ -32,13 +32,13 @@ use crate::commands::Context;
 use crate::export::csv::{FilteredRows, filtered_block};
 use crate::export::results::{FilterResult, LogShape};
 use crate::io::Input;
-use crate::io::columnar_out::TableFormat;
+use crate::io::columnar_out::{BLOCK_ROWS, TableFormat};
 use crate::io::csv_out::CsvSink;
 use crate::io::flight::FlightChoice;
 use crate::io::log::{OpenLog, open_log};
 use crate::io::output::{Outputs, is_stdout};
 use crate::io::platform::platform_at_rate;
-use crate::io::sink::{RunError, TableSink};
+use crate::io::sink::{Rechunk, RunError, TableSink};
 
 /// Whether `filter` runs in blocks (module docs); [`run`] may still decline the log.
 pub(super) fn chosen(
@@ -157,7 +157,13 @@ fn write_streamed(
 ) -> anyhow::Result<()> {
     let mut failure = RunError::default();
     let written = match TableFormat::of(path) {
-        Some(format) => files.write_table(path, format, |sink| failure.pass(path, fill(sink))),
+        Some(format) => files.write_table(path, format, |sink| {
+            // The batches of the whole table, whatever the reader's blocks.
+            let mut chunked = Rechunk::new(sink, BLOCK_ROWS, path);
+            failure
+                .pass(path, fill(&mut chunked))
+                .and_then(|()| chunked.flush())
+        }),
         None => files.write_data(path, |w| {
             let mut sink = CsvSink::new(w, path);
             failure
