@@ -38,7 +38,7 @@ OUT_ROW_BYTES = 200
 
 
 def timed(cmd):
-    """Wall time (s) and peak RSS (kB) of a command."""
+    """Wall time (s), peak RSS (kB) and CPU time (user + system, s) of a command."""
     timer = "/usr/bin/time" if os.path.exists("/usr/bin/time") else None
     start = time.perf_counter()
     if timer:
@@ -47,11 +47,16 @@ def timed(cmd):
         if p.returncode:
             sys.exit(f"{cmd}: failed: {p.stderr[-2000:]}")
         rss_kb = int(re.search(r"Maximum resident set size \(kbytes\): (\d+)", p.stderr).group(1))
+        cpu = sum(float(re.search(rf"{k} time \(seconds\): ([0-9.]+)", p.stderr).group(1))
+                  for k in ["User", "System"])
     else:
+        before = resource.getrusage(resource.RUSAGE_CHILDREN)
         subprocess.run(cmd, check=True)
         wall = time.perf_counter() - start
-        rss_kb = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss
-    return wall, rss_kb
+        after = resource.getrusage(resource.RUSAGE_CHILDREN)
+        rss_kb = after.ru_maxrss
+        cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
+    return wall, rss_kb, cpu
 
 
 def main():
@@ -76,7 +81,7 @@ def main():
     out = os.path.join(folder, "out.csv")
     try:
         ours = args.ours
-        wall, rss_kb = timed([ours, "-q", "simulate", "--duration", repr(args.rows / RATE_HZ),
+        wall, rss_kb, _ = timed([ours, "-q", "simulate", "--duration", repr(args.rows / RATE_HZ),
                               "--seed", "18", "--out", log])
         print(f"simulate: {args.rows} rows, {os.path.getsize(log) / 1e9:.2f} GB in {wall:.1f} s, "
               f"peak RSS {rss_kb / 1024:.0f} MB")
@@ -89,18 +94,20 @@ def main():
         for _ in range(args.runs):
             for name, (binary, *flag) in runs:
                 cmd = [binary, "-q", "filter", log, "--filter", args.filter, "--out", out] + flag
-                wall, rss_kb = timed(cmd)
+                wall, rss_kb, cpu = timed(cmd)
                 os.remove(out)
-                print(f"  {name:10s} {wall:7.1f} s  peak RSS {rss_kb / 1024:8.0f} MB", flush=True)
-                w, r = best.get(name, (float("inf"), 0))
-                best[name] = (min(w, wall), max(r, rss_kb))
+                print(f"  {name:10s} {wall:7.1f} s  CPU {cpu:7.1f} s  peak RSS {rss_kb / 1024:8.0f} MB",
+                      flush=True)
+                w, r, c = best.get(name, (float("inf"), 0, float("inf")))
+                best[name] = (min(w, wall), max(r, rss_kb), min(c, cpu))
         print(f"filter --filter {args.filter}, {args.rows} rows, best of {args.runs}:")
-        for name, (wall, rss_kb) in best.items():
-            print(f"  {name:10s} peak RSS {rss_kb / 1024:8.0f} MB  {wall:7.1f} s  "
+        for name, (wall, rss_kb, cpu) in best.items():
+            print(f"  {name:10s} peak RSS {rss_kb / 1024:8.0f} MB  {wall:7.1f} s  CPU {cpu:7.1f} s  "
                   f"{args.rows / wall / 1e6:6.2f} Mrows/s")
         for peer in ["in memory", "main"]:
             if peer in best:
-                print(f"rows/s ratio streamed / {peer}: {best[peer][0] / best['streamed'][0]:.2f}")
+                print(f"ratio streamed / {peer}: rows/s {best[peer][0] / best['streamed'][0]:.2f}, "
+                      f"rows per CPU second {best[peer][2] / best['streamed'][2]:.2f}")
     finally:
         if not args.keep:
             shutil.rmtree(folder, ignore_errors=True)
