@@ -132,6 +132,17 @@ pub struct AlphaRecord<'a> {
     pub alpha_rad_s2: &'a [f64],
 }
 
+/// One motor's rotation frequency, read from a log, sample-aligned with the gyros (the RPM
+/// notches follow it).
+#[derive(Clone, Copy, Debug)]
+pub struct MotorRecord<'a> {
+    /// The column as named, with how its numbers were turned into Hz (for the summary:
+    /// `"eRPM[0] (eRPM/100, 14 poles)"`).
+    pub column: &'a str,
+    /// The motor's mechanical rotation frequency, Hz (NaN where unknown).
+    pub frequency_hz: &'a [f64],
+}
+
 /// The angular acceleration the Kalman filters fuse.
 #[derive(Clone, Debug)]
 pub enum Acceleration<'a> {
@@ -226,6 +237,9 @@ pub struct LogFilterInput<'a> {
     /// A throttle column for the frequency-vs-throttle maps of the figures, sample-aligned
     /// with the gyros: (its name, its values in its own unit).
     pub throttle: Option<(&'a str, &'a [f64])>,
+    /// The motor frequencies the RPM notches follow, one record per motor (empty when the
+    /// filter has no `rpm` stage).
+    pub motors: &'a [MotorRecord<'a>],
 }
 
 /// Results of one axis.
@@ -266,6 +280,13 @@ pub struct AxisFiltered {
     pub output_level_deg_s_rt_hz: Option<f64>,
     /// Output level over input level.
     pub level_ratio: Option<f64>,
+    /// Where the dynamic notches ended, Hz (per `dyn-notch` stage its centres in ascending
+    /// order of the peaks they follow, the stages one after the other).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub dyn_notch_end_hz: Option<Vec<f64>>,
+    /// The width of the dynamic notch's analysis bins, Hz (the tracking resolution).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub dyn_notch_resolution_hz: Option<f64>,
     /// The input's RMS about its mean, °/s.
     pub input_rms_deg_s: Option<f64>,
     /// The output's RMS about its mean, °/s.
@@ -419,6 +440,9 @@ pub struct FilterSettingsUsed {
     /// The smoother's lag, samples.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub lag_samples: Option<usize>,
+    /// The motor-frequency columns the RPM notches followed, with their conversion to Hz.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub motor_columns: Option<Vec<String>>,
 }
 
 /// A filtered log.
@@ -487,6 +511,8 @@ pub fn spec_stem(spec: &FilterSpec) -> String {
             Stage::Pt2 { .. } => "pt2",
             Stage::Pt3 { .. } => "pt3",
             Stage::Notch { .. } => "notch",
+            Stage::DynNotch { .. } => "dyn_notch",
+            Stage::Rpm { .. } => "rpm",
             Stage::Kalman => "kalman",
             Stage::BiasAware => "bias_aware",
             Stage::Optimal { .. } => "optimal",
@@ -597,7 +623,11 @@ fn plan(input: &LogFilterInput<'_>) -> Result<Plan, LogFilterError> {
             Stage::Pt1 { .. } => Plan::Settings(FilterKind::Pt1, Some(*stage)),
             Stage::Optimal { objective } => Plan::Model(objective.unwrap_or_default()),
             Stage::Smoother { lag_ms } => Plan::Smoother(lag_ms.unwrap_or(DEFAULT_SMOOTHER_LAG_MS)),
-            Stage::Pt2 { .. } | Stage::Pt3 { .. } | Stage::Notch { .. } => {
+            Stage::Pt2 { .. }
+            | Stage::Pt3 { .. }
+            | Stage::Notch { .. }
+            | Stage::DynNotch { .. }
+            | Stage::Rpm { .. } => {
                 Plan::Chain(input.filter.build_gyro(fs).map_err(LogFilterError::Spec)?)
             }
         });
@@ -705,6 +735,8 @@ fn filter_log_built(
             input_level_deg_s_rt_hz: None,
             output_level_deg_s_rt_hz: None,
             level_ratio: None,
+            dyn_notch_end_hz: None,
+            dyn_notch_resolution_hz: None,
             input_rms_deg_s: None,
             output_rms_deg_s: None,
         };
@@ -778,7 +810,22 @@ fn filter_log_built(
             }
             Plan::Chain(chain) => {
                 result.filter = input.filter.summary();
-                (chain.run(g.rate_rad_s), Built::Chain(chain.clone()))
+                let motors: Vec<&[f64]> = if chain.needs_motors() {
+                    used.motor_columns =
+                        Some(input.motors.iter().map(|m| m.column.to_string()).collect());
+                    input.motors.iter().map(|m| m.frequency_hz).collect()
+                } else {
+                    Vec::new()
+                };
+                let run = chain
+                    .run_with_motors(g.rate_rad_s, &motors)
+                    .map_err(LogFilterError::Spec)?;
+                if !run.dyn_notch_end_hz.is_empty() {
+                    result.dyn_notch_end_hz = Some(run.dyn_notch_end_hz.concat());
+                    result.dyn_notch_resolution_hz =
+                        run.dyn_notch_resolution_hz.first().copied();
+                }
+                (run.rate_rad_s, Built::Chain(chain.clone()))
             }
             Plan::Model(objective) => {
                 let f = design(input, axis, *objective, !alpha.is_empty())?;

@@ -128,6 +128,41 @@ impl<T: Real, const M: usize, const H: usize> RpmNotch<T, M, H> {
         self.max_hz
     }
 
+    /// A state whose delay lines hold `rate_rad_s` and whose notches already sit at the motor
+    /// frequencies `motor_hz` (the PT1 on them settled there): a log starts without the
+    /// transient of notches sweeping up from rest. A non-finite motor frequency leaves that
+    /// motor at rest, its notches off.
+    pub fn start_at(&self, rate_rad_s: T, motor_hz: &[T; M]) -> RpmNotchState<T, M, H> {
+        let mut state = self.start(rate_rad_s);
+        for (m, &f) in motor_hz.iter().enumerate() {
+            if f.is_finite() {
+                state.motor_hz[m] = f;
+                self.place(&mut state, m);
+            }
+        }
+        state
+    }
+
+    /// Moves motor `m`'s notches to the harmonics of its (smoothed) frequency.
+    fn place(&self, state: &mut RpmNotchState<T, M, H>, m: usize) {
+        let smoothed = state.motor_hz[m];
+        for h in 0..H {
+            let centre = smoothed * T::from_f64((h + 1) as f64);
+            let w = if centre > self.max_hz {
+                T::zero()
+            } else {
+                ((centre - self.min_hz) * self.fade_rcp_hz)
+                    .max(T::zero())
+                    .min(T::one())
+            };
+            // With a zero fade the ratio is ±∞, or NaN (0·∞) exactly at `min_hz`;
+            // `max`/`min` make that 0 or 1, never NaN.
+            state.weight[m][h] = w;
+            let c = centre.max(self.min_hz).min(self.max_hz);
+            state.sections[m][h] = notch::section(c, self.q, self.sample_rate_hz);
+        }
+    }
+
     /// One gyro sample with the motor frequencies of the same instant, Hz: moves the notches,
     /// then filters. A non-finite gyro sample gives NaN (the notches still move).
     pub fn step_rpm(
@@ -141,23 +176,8 @@ impl<T: Real, const M: usize, const H: usize> RpmNotch<T, M, H> {
             if !f.is_finite() {
                 continue;
             }
-            let smoothed = state.motor_hz[m] + self.motor_k * (f - state.motor_hz[m]);
-            state.motor_hz[m] = smoothed;
-            for h in 0..H {
-                let centre = smoothed * T::from_f64((h + 1) as f64);
-                let w = if centre > self.max_hz {
-                    T::zero()
-                } else {
-                    ((centre - self.min_hz) * self.fade_rcp_hz)
-                        .max(T::zero())
-                        .min(T::one())
-                };
-                // With a zero fade the ratio is ±∞, or NaN (0·∞) exactly at `min_hz`;
-                // `max`/`min` make that 0 or 1, never NaN.
-                state.weight[m][h] = w;
-                let c = centre.max(self.min_hz).min(self.max_hz);
-                state.sections[m][h] = notch::section(c, self.q, self.sample_rate_hz);
-            }
+            state.motor_hz[m] = state.motor_hz[m] + self.motor_k * (f - state.motor_hz[m]);
+            self.place(state, m);
         }
         self.filter(state, gyro_rad_s)
     }

@@ -519,6 +519,7 @@ mod tests {
                 noise: NoiseOrigin::Platform(platform.filter.noise),
                 figures: false,
                 throttle: None,
+                motors: &[],
             }
         }
         let (g, a) = input_of(0..n);
@@ -608,6 +609,7 @@ mod tests {
             noise: NoiseOrigin::Platform(platform.filter.noise),
             figures: false,
             throttle: None,
+            motors: &[],
         };
         assert!(StreamedFilter::start(&input).unwrap().is_none());
     }

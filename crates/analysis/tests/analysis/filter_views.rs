@@ -39,6 +39,7 @@ fn figures(
         noise: NoiseOrigin::given(1.0, 1.0),
         figures: true,
         throttle: throttle.map(|t| ("throttle", t)),
+        motors: &[],
     })
     .unwrap()
     .figures

@@ -29,7 +29,7 @@ use std::path::PathBuf;
 
 use gyroaid_analysis::filter_spec::{FilterSpec, Stage};
 use gyroaid_analysis::log_filter::{
-    self, Acceleration, AlphaRecord, LogFilterError, LogFilterInput, NoiseOrigin,
+    self, Acceleration, AlphaRecord, LogFilterError, LogFilterInput, MotorRecord, NoiseOrigin,
 };
 use gyroaid_analysis::optimal::Objective;
 use gyroaid_analysis::platform::Platform;
@@ -48,6 +48,7 @@ use crate::io::log::{
     PlatformLogArgs, accel_requests, gyro_requests, read_platform_log, read_static_log,
 };
 use crate::io::output::{Outputs, is_stdout};
+use crate::io::motors::{self, MotorArgs};
 use crate::io::platform::{load_platform, platform_at_rate};
 use crate::io::{ColumnRequest, Input, Quantity};
 
@@ -88,7 +89,10 @@ pub struct Args {
     #[arg(long, value_name = "FILE")]
     pub platform: Option<PathBuf>,
     /// The filter: `butterworth:ORDER:CUTOFF_HZ`, `pt1:CUTOFF_HZ`, `pt2:…`, `pt3:…`,
-    /// `notch:CENTRE_HZ:BANDWIDTH_HZ`, chains with `+` (`pt1:80+notch:220:40`), `kalman`,
+    /// `notch:CENTRE_HZ:BANDWIDTH_HZ`, Betaflight's dynamic notch
+    /// `dyn-notch[:COUNT[:MIN_HZ:MAX_HZ[:Q]]]` (default 3:100:600:3), RPM notches
+    /// `rpm[:HARMONICS[:MIN_HZ[:Q]]]` (default 3:100:5, with --motor-column), chains with `+`
+    /// (`rpm:3+dyn-notch:1:100:600+pt1:100`), `kalman`,
     /// `bias-aware`, `optimal[:rate|noise|los]`, `smoother[:LAG_MS]`, `raw`; bare `butterworth`
     /// and `pt1` take the platform's order and cutoff (default: the platform's `[filter] kind`).
     #[arg(long, value_name = "SPEC")]
@@ -140,6 +144,9 @@ pub struct Args {
     /// as a plain number in its own unit and binned over its range in the log.
     #[arg(long, value_name = "COLUMN", requires = "report")]
     pub throttle_column: Option<String>,
+    /// The motor frequencies of the `rpm` notches.
+    #[command(flatten)]
+    pub motors: MotorArgs,
     /// How the log is read.
     #[command(flatten)]
     pub read: PlatformLogArgs,
@@ -189,6 +196,7 @@ pub fn run(args: &Args, ctx: &Context) -> anyhow::Result<()> {
     }
     let platform = load_platform(args.platform.as_deref())?.platform;
     let spec = filter_spec(args, &platform)?;
+    let motor_requests = motors::requests(&args.motors, &spec)?;
     let needs_alpha = spec.uses_acceleration();
     let kalman =
         log_filter::spec_reads_acceleration(&spec, &platform, !args.alpha_column.is_empty());
@@ -216,6 +224,7 @@ pub fn run(args: &Args, ctx: &Context) -> anyhow::Result<()> {
         None => None,
     };
     requests.extend(throttle.iter().cloned());
+    requests.extend(motor_requests.iter().map(|m| m.request.clone()));
 
     let progress = ctx.progress();
     let table = read_platform_log(&input, &requests, &platform, &args.read, progress.as_ref())?;
@@ -257,6 +266,15 @@ pub fn run(args: &Args, ctx: &Context) -> anyhow::Result<()> {
         Acceleration::None
     };
 
+    let motor_hz = motors::records(&table, &motor_requests, &args.motors)?;
+    let motor_records: Vec<MotorRecord<'_>> = motor_hz
+        .iter()
+        .map(|(column, hz)| MotorRecord {
+            column,
+            frequency_hz: hz,
+        })
+        .collect();
+
     let noise = noise_origin(args, kalman, &platform, progress.as_ref())?;
     drop(progress);
 
@@ -272,6 +290,7 @@ pub fn run(args: &Args, ctx: &Context) -> anyhow::Result<()> {
         noise,
         figures: args.report.is_some(),
         throttle: throttle.as_ref().map(|r| (r.spec.as_str(), column(r))),
+        motors: &motor_records,
     })
     .map_err(|e| match e {
         LogFilterError::SpecNoise { .. } => {

@@ -202,6 +202,11 @@ fn parse_spec(spec: &str) -> Result<Parsed, UsageError> {
         Stage::BiasAware => Parsed::BiasAware,
         Stage::Optimal { objective } => Parsed::Model(objective.unwrap_or_default()),
         Stage::Smoother { lag_ms } => Parsed::Smoother(lag_ms.unwrap_or(DEFAULT_SMOOTHER_LAG_MS)),
+        Stage::DynNotch { .. } | Stage::Rpm { .. } => {
+            return Err(UsageError(format!(
+                "--filter {spec:?}: the {stage} notches move as the log runs (they follow the motor frequencies or the gyro spectrum), so they have no frequency response of their own; one notch where they stand is notch:CENTRE_HZ:BANDWIDTH_HZ (Q = centre / bandwidth), and gyroaid filter --report shows their effect as spectra before and after"
+            )));
+        }
         Stage::Pt2 { .. } | Stage::Pt3 { .. } | Stage::Notch { .. } => {
             return Err(UsageError(format!(
                 "--filter {spec:?}: response evaluates butterworth, pt1, kalman, bias-aware, optimal, smoother and raw; {stage} is for gyroaid filter"

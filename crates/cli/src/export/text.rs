@@ -12,7 +12,44 @@ use gyroaid_analysis::stabilize::StabilizeReport;
 use gyroaid_core::units::{DEG_PER_RAD, STANDARD_GRAVITY_M_S2};
 
 use super::results::{DelayResult, FilterResult, NoiseResult, TuneResult};
+use crate::io::TimeReport;
 use crate::report::format_sig;
+
+/// What a flight-log reader skipped, as one line (`"log: skipped 7 corrupt frames; …"`), none
+/// for an undamaged log or a CSV. The counts are the reader's (the JSON has them as
+/// `time_report.corrupt_records` and `rejected_frames`); the words after them its summary.
+pub(crate) fn reader_skips(t: &TimeReport) -> Option<String> {
+    let damage = t.damage.as_deref()?;
+    // The flight-log reader names its format at the start of the time source.
+    let noun = if t.source.starts_with("blackbox") {
+        "frame"
+    } else if t.source.starts_with("PX4 ULog") {
+        "message"
+    } else {
+        "record"
+    };
+    let plural = |n: usize| if n == 1 { "" } else { "s" };
+    let mut counts = Vec::new();
+    if t.corrupt_records > 0 {
+        counts.push(format!(
+            "skipped {} corrupt {noun}{}",
+            t.corrupt_records,
+            plural(t.corrupt_records)
+        ));
+    }
+    if t.rejected_frames > 0 {
+        counts.push(format!(
+            "dropped {} frame{} that followed lost data",
+            t.rejected_frames,
+            plural(t.rejected_frames)
+        ));
+    }
+    Some(if counts.is_empty() {
+        format!("log: {damage}")
+    } else {
+        format!("log: {} ({damage})", counts.join(", "))
+    })
+}
 
 /// A number with `digits` decimals, `—` when absent.
 fn opt(v: Option<f64>, digits: usize) -> String {
@@ -35,6 +72,13 @@ pub fn filter(r: &FilterResult) -> String {
             .map(|n| format!("; R, Q from {n}"))
             .unwrap_or_default()
     );
+    // The command's notes may carry the reader's summary already (with the time checks).
+    let damage = r.time_report.damage.as_deref().unwrap_or_default();
+    if let Some(line) = reader_skips(&r.time_report)
+        && !r.notes.iter().any(|n| n.contains(damage))
+    {
+        s.push_str(&format!("{line}\n"));
+    }
     if let Some(a) = &r.acceleration_source {
         s.push_str(&format!("angular acceleration: {a}\n"));
     }
@@ -72,6 +116,17 @@ pub fn filter(r: &FilterResult) -> String {
             opt(a.output_level_deg_s_rt_hz, 6),
             opt(a.level_ratio, 3),
         ));
+    }
+    for a in &r.axes {
+        if let Some(c) = &a.dyn_notch_end_hz {
+            let c: Vec<String> = c.iter().map(|f| format!("{f:.1}")).collect();
+            s.push_str(&format!(
+                "  axis {}: the dynamic notches ended at {} Hz (analysis bins of {} Hz)\n",
+                a.axis,
+                c.join(", "),
+                opt(a.dyn_notch_resolution_hz, 2)
+            ));
+        }
     }
     for a in &r.axes {
         if let Some(b) = a.final_bias_deg_s2 {
@@ -149,6 +204,9 @@ pub(crate) fn filter_settings_line(
     if let Some(e) = u.model_rate_std_deg_s {
         parts.push(format!("model's own rate error {e:.5} °/s"));
     }
+    if let Some(m) = &u.motor_columns {
+        parts.push(format!("motor frequencies from {}", m.join(", ")));
+    }
     parts.join(", ")
 }
 
@@ -159,6 +217,9 @@ pub fn tune(r: &TuneResult) -> String {
         "R and Q from {} ({} samples, {:.1} s at {} Hz; Q from the {}), platform `{}`\n\n",
         r.input, r.samples, r.duration_s, r.sample_rate_hz, r.q_source, r.platform
     );
+    if let Some(line) = reader_skips(&r.time_report) {
+        s.push_str(&format!("{line}\n\n"));
+    }
     let opt = |v: Option<f64>, f: &dyn Fn(f64) -> String| v.map(f).unwrap_or_else(|| "—".into());
     s.push_str(&format!(
         "  {:<5} {:>12} {:>12} {:>7} {:>12} {:>12} {:>7} {:>9} {:>9} {:>10} {:>12}\n",
@@ -251,6 +312,9 @@ pub fn noise(r: &NoiseResult) -> String {
             .join(", "),
         r.settings.taus
     );
+    if let Some(line) = reader_skips(&r.time_report) {
+        s.push_str(&format!("{line}\n"));
+    }
     if r.settings.segments > 0 {
         s.push_str(&format!(
             "Welch {} × {} samples ({} Hz bins)\n",
@@ -569,6 +633,9 @@ pub fn delay(r: &DelayResult) -> String {
         r.samples,
         format_sig(r.sample_rate_hz, 6)
     );
+    if let Some(line) = reader_skips(&r.time_report) {
+        s.push_str(&format!("{line}\n"));
+    }
     if let Some(a) = &r.auto_frequency {
         s.push_str(&format!(
             "Dominant frequency of {}: {:.6} Hz (spectral peak {:.4} Hz, bins of {:.4} Hz)\n",

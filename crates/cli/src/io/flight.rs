@@ -217,7 +217,9 @@ impl FlightLog {
                     let values = c.values.iter().map(|&v| unit.to_si(v)).collect();
                     (unit, values)
                 }
-                None if request.quantity == Quantity::Dimensionless => (Unit::One, c.values),
+                None if matches!(request.quantity, Quantity::Dimensionless | Quantity::Any) => {
+                    (Unit::One, c.values)
+                }
                 _ => {
                     return Err(InputError::BadOption {
                         at: at(),

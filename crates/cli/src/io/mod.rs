@@ -40,6 +40,7 @@ pub mod exit;
 pub mod flight;
 pub mod json;
 pub mod log;
+pub mod motors;
 pub mod output;
 pub mod platform;
 pub mod progress;
