@@ -43,9 +43,9 @@ use std::str::FromStr;
 
 use gyroaid_core::biquad::Sos;
 use gyroaid_core::dyn_notch::{DynamicNotch, DynamicNotchConfig};
-use gyroaid_core::rpm::{RpmNotch, RpmNotchConfig};
 use gyroaid_core::pt_n::{Pt2, Pt3};
 use gyroaid_core::pt1::Pt1;
+use gyroaid_core::rpm::{RpmNotch, RpmNotchConfig};
 use gyroaid_core::{RateFilter, Response, butterworth, notch};
 
 use crate::filter_kind::FilterKind;
@@ -711,9 +711,7 @@ fn parse_stage(spec: &str, index: usize, stage: &str) -> Result<Stage, FilterSpe
 
 /// `text` as an integer from 1 to `max`.
 fn integer(text: &str, max: usize) -> Option<usize> {
-    text.parse::<usize>()
-        .ok()
-        .filter(|n| (1..=max).contains(n))
+    text.parse::<usize>().ok().filter(|n| (1..=max).contains(n))
 }
 
 /// `text` as a quality factor in `(0, max]`; the error says why not (a value in Betaflight's
@@ -899,7 +897,8 @@ impl GyroChain {
                         let start_hz = motor.iter().copied().find(|v| v.is_finite());
                         for h in 1..=*harmonics {
                             let k = h as f64;
-                            let mut s = notch.start_at(first, &[start_hz.map_or(f64::NAN, |f| k * f)]);
+                            let mut s =
+                                notch.start_at(first, &[start_hz.map_or(f64::NAN, |f| k * f)]);
                             for (v, &f) in out.iter_mut().zip(motor.iter()) {
                                 *v = notch.step_rpm(&mut s, *v, &[k * f]);
                             }

@@ -822,8 +822,7 @@ fn filter_log_built(
                     .map_err(LogFilterError::Spec)?;
                 if !run.dyn_notch_end_hz.is_empty() {
                     result.dyn_notch_end_hz = Some(run.dyn_notch_end_hz.concat());
-                    result.dyn_notch_resolution_hz =
-                        run.dyn_notch_resolution_hz.first().copied();
+                    result.dyn_notch_resolution_hz = run.dyn_notch_resolution_hz.first().copied();
                 }
                 (run.rate_rad_s, Built::Chain(chain.clone()))
             }

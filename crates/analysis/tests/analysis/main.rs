@@ -7,7 +7,6 @@ mod array_eval; // leave-one-out evaluation on a gyro array
 mod faults; // the fault-injection table of the guarded filter
 mod filter_spec; // the one filter-spec spelling: parsing, printing, errors, the built chain
 mod filter_views; // the filter report's figure data: spectrograms against scipy, the busiest excerpt, measured against analytic delay
-mod notch_specs; // the rpm and dyn-notch spec stages: scipy iirnotch cascades, the core RpmNotch, a stepped tone
 mod noise_all_tau; // OADEV at every tau (FFT path) against the direct sums
 mod noise_allan; // the Allan family against allantools, Stable32, NIST SP 1065 and R avar
 mod noise_allan_more; // TDEV, the total deviations, the Theo family, TIE against allantools and Stable32
@@ -17,6 +16,7 @@ mod noise_ieee952_trust; // IEEE-952 terms against the curve: ADIS, PX4, simulat
 mod noise_levels; // the paper's noise level against closed forms
 mod noise_offset; // a 1e7 offset (raw OCXO readings in Hz) against a 50-digit reference
 mod noise_welch; // Welch PSD against scipy.signal
+mod notch_specs; // the rpm and dyn-notch spec stages: scipy iirnotch cascades, the core RpmNotch, a stepped tone
 mod optimal_end_to_end; // the model filter on simulated logs
 mod optimal_filter; // the model filter, the optimum and the smoother, analytically
 mod sim_kinematics; // the simulator's rigid-body kinematics against closed forms

@@ -81,7 +81,10 @@ fn bad_values_name_the_parameter() {
         ("dyn-notch:8:100:600", &["count \"8\""]),
         ("dyn-notch:3:100", &["dyn-notch:COUNT:MIN_HZ:MAX_HZ"]),
         ("dyn-notch:3:600:100", &["max_hz \"100\"", "above min_hz"]),
-        ("dyn-notch:3:100:600:300", &["q \"300\"", "dyn_notch_q = 300 is Q 3"]),
+        (
+            "dyn-notch:3:100:600:300",
+            &["q \"300\"", "dyn_notch_q = 300 is Q 3"],
+        ),
         ("dyn-notch:3:-1:600", &["min_hz \"-1\"", "positive"]),
         ("rpm:7", &["harmonics \"7\"", "1 to 6"]),
         ("rpm:3:100:500", &["q \"500\"", "rpm_filter_q = 500 is Q 5"]),
@@ -105,7 +108,9 @@ fn bad_values_name_the_parameter() {
     let chain = parse("rpm").unwrap().build_gyro(4000.0).unwrap();
     let e = chain.run_with_motors(&[0.0; 10], &[]).unwrap_err();
     assert!(e.to_string().contains("motor frequencies"), "{e}");
-    let e = chain.run_with_motors(&[0.0; 10], &[&[150.0; 9]]).unwrap_err();
+    let e = chain
+        .run_with_motors(&[0.0; 10], &[&[150.0; 9]])
+        .unwrap_err();
     assert!(e.to_string().contains("9 samples"), "{e}");
 }
 
@@ -184,7 +189,11 @@ fn the_chain_is_the_cores_rpm_notch_with_moving_motors() {
         let hz: [f64; 4] = std::array::from_fn(|m| motors[m][i]);
         let want = core.step_rpm(&mut s, x[i], &hz);
         // h·PT1(f) against PT1(h·f): the same in exact arithmetic.
-        assert!((got[i] - want).abs() < 1e-11, "sample {i}: {} vs {want}", got[i]);
+        assert!(
+            (got[i] - want).abs() < 1e-11,
+            "sample {i}: {} vs {want}",
+            got[i]
+        );
     }
 }
 
@@ -213,7 +222,10 @@ fn dynamic_notch_follows_a_frequency_step() {
         // Betaflight's analysis: samples averaged by ⌊(fs/2)/max_hz⌋ = 3, 72 bins.
         let bin = run.dyn_notch_resolution_hz[0];
         assert!((bin - fs / 3.0 / 72.0).abs() < 1e-12, "{bin}");
-        assert!((centre - tone).abs() <= bin, "tracked {centre} Hz for {tone} Hz");
+        assert!(
+            (centre - tone).abs() <= bin,
+            "tracked {centre} Hz for {tone} Hz"
+        );
         // The last second: the tone's amplitude is |H| of the notch where it stands (the
         // notch has settled: it moves by under 0.1 Hz over that second), and ≥ 20 dB down.
         let from = end - 4000;
@@ -222,7 +234,10 @@ fn dynamic_notch_follows_a_frequency_step() {
             .unwrap()
             .response(tone)
             .gain;
-        assert!((got / 0.5 - h).abs() < 0.01, "{tone} Hz: {got} vs 0.5 × {h}");
+        assert!(
+            (got / 0.5 - h).abs() < 0.01,
+            "{tone} Hz: {got} vs 0.5 × {h}"
+        );
         let db = 20.0 * (got / 0.5).log10();
         assert!(db <= -20.0, "{tone} Hz attenuated by only {db:.1} dB");
     }

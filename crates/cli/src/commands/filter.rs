@@ -47,8 +47,8 @@ use crate::io::exit::UsageError;
 use crate::io::log::{
     PlatformLogArgs, accel_requests, gyro_requests, read_platform_log, read_static_log,
 };
-use crate::io::output::{Outputs, is_stdout};
 use crate::io::motors::{self, MotorArgs};
+use crate::io::output::{Outputs, is_stdout};
 use crate::io::platform::{load_platform, platform_at_rate};
 use crate::io::{ColumnRequest, Input, Quantity};
 

@@ -39,7 +39,7 @@ pub(crate) fn reader_skips(t: &TimeReport) -> Option<String> {
     }
     if t.rejected_frames > 0 {
         counts.push(format!(
-            "dropped {} frame{} that followed lost data",
+            "dropped {} unusable frame{}",
             t.rejected_frames,
             plural(t.rejected_frames)
         ));

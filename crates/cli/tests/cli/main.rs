@@ -17,7 +17,8 @@ mod io_corpus; // the reader on the bad- and good-input corpus
 mod io_float; // correctly rounded number decoding
 mod io_real_data; // the reader on the real recordings
 mod io_roundtrip; // CSV written and read back; failed transactions leave nothing
-mod noise_references; // `noise --data phase|frequency` against Stable32 and allantools
+mod noise_references;
+mod notch_filters; // issue 15: rpm and dyn-notch specs with --motor-column, skip counts in the summaries // `noise --data phase|frequency` against Stable32 and allantools
 mod optimal; // issue 13's targets for the model filter and smoother through filter, stabilize, response
 mod optimal_tools; // issue 13: `identify`, `tune` for the model filter, `optimal-model`
 mod report_render; // the report in headless Chromium
