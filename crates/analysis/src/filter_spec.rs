@@ -422,7 +422,7 @@ impl FilterSpec {
                     min_hz,
                     max_hz,
                     q,
-                } => GyroStage::DynNotch(
+                } => GyroStage::DynNotch(Box::new(
                     DynNotchN::new(
                         count,
                         DynamicNotchConfig {
@@ -433,7 +433,7 @@ impl FilterSpec {
                         },
                     )
                     .map_err(core)?,
-                ),
+                )),
                 Stage::Rpm {
                     harmonics,
                     min_hz,
@@ -778,13 +778,14 @@ macro_rules! dyn_notch_counts {
 dyn_notch_counts!(1 => N1, 2 => N2, 3 => N3, 4 => N4, 5 => N5, 6 => N6, 7 => N7);
 
 /// A built gyro-only stage.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq)]
 enum GyroStage {
     Sos(Sos<f64>),
     Pt1(Pt1<f64>),
     Pt2(Pt2<f64>),
     Pt3(Pt3<f64>),
-    DynNotch(DynNotchN),
+    /// Boxed: its window and twiddles are a kilobyte and more.
+    DynNotch(Box<DynNotchN>),
     /// One notch of the core's design per motor and harmonic: harmonic `h` of a motor is a
     /// one-harmonic notch driven by `h·f` (the fade, the ceiling and the PT1 on the motor
     /// frequency are linear in it, so this is the core's `RpmNotch<_, M, H>` stage by stage,
