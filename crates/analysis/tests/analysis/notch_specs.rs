@@ -7,32 +7,13 @@
 use gyroaid_analysis::filter_spec::{FilterSpec, FilterSpecError, Stage};
 use gyroaid_core::rpm::{RpmNotch, RpmNotchConfig};
 use gyroaid_core::{FrequencyResponse, RateFilter, notch};
+use gyroaid_testkit::close::sine_amplitude as amplitude;
 use gyroaid_testkit::golden::{float, floats, json};
 use rand::SeedableRng;
 use rand_distr::{Distribution, Normal};
 
 fn parse(s: &str) -> Result<FilterSpec, FilterSpecError> {
     s.parse()
-}
-
-/// The amplitude of the `freq_hz` sine in `y` (sampled at `fs`), by least squares on
-/// `[sin, cos, 1]`.
-fn amplitude(y: &[f64], freq_hz: f64, fs: f64, t0: usize) -> f64 {
-    let (mut ss, mut cc, mut sc, mut ys, mut yc) = (0.0, 0.0, 0.0, 0.0, 0.0);
-    let mean = y.iter().sum::<f64>() / y.len() as f64;
-    for (i, v) in y.iter().enumerate() {
-        let p = std::f64::consts::TAU * freq_hz * (t0 + i) as f64 / fs;
-        let (s, c) = p.sin_cos();
-        ss += s * s;
-        cc += c * c;
-        sc += s * c;
-        ys += (v - mean) * s;
-        yc += (v - mean) * c;
-    }
-    let det = ss * cc - sc * sc;
-    let a = (ys * cc - yc * sc) / det;
-    let b = (yc * ss - ys * sc) / det;
-    a.hypot(b)
 }
 
 #[test]

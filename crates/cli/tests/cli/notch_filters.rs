@@ -12,21 +12,9 @@ const FS: f64 = 2000.0;
 const MOTOR_A_HZ: f64 = 150.0;
 const MOTOR_B_RPM: f64 = 11_400.0; // 190 Hz
 
-/// The amplitude of the `freq_hz` sine in `y` (sample `k` at `(t0 + k)/fs`), least squares on
-/// `[sin, cos, 1]`.
+/// The amplitude of the `freq_hz` sine in `y`, sample `k` at `(t0 + k)/FS`.
 fn amplitude(y: &[f64], freq_hz: f64, t0: usize) -> f64 {
-    let (mut ss, mut cc, mut sc, mut ys, mut yc) = (0.0, 0.0, 0.0, 0.0, 0.0);
-    let mean = y.iter().sum::<f64>() / y.len() as f64;
-    for (i, v) in y.iter().enumerate() {
-        let (s, c) = (std::f64::consts::TAU * freq_hz * (t0 + i) as f64 / FS).sin_cos();
-        ss += s * s;
-        cc += c * c;
-        sc += s * c;
-        ys += (v - mean) * s;
-        yc += (v - mean) * c;
-    }
-    let det = ss * cc - sc * sc;
-    ((ys * cc - yc * sc) / det).hypot((yc * ss - ys * sc) / det)
+    gyroaid_testkit::close::sine_amplitude(y, freq_hz, FS, t0)
 }
 
 /// A two-gyro log at 2 kHz whose gyros carry the first three harmonics of two motors (one
@@ -73,29 +61,45 @@ fn column(path: &Path, name: &str) -> Vec<f64> {
         .collect()
 }
 
+/// `gyroaid --json filter LOG --platform P --out OUT ARGS…` in `dir`, which must succeed; its
+/// JSON. `files` is `[log, platform, out]`.
+fn filter_json(dir: &Path, files: &[&PathBuf; 3], args: &[&str]) -> serde_json::Value {
+    let [log, platform, out] = files;
+    let run = gyroaid()
+        .current_dir(dir)
+        .arg("--json")
+        .arg("filter")
+        .arg(log)
+        .arg("--platform")
+        .arg(platform)
+        .arg("--out")
+        .arg(out)
+        .args(args)
+        .output()
+        .unwrap();
+    assert!(
+        run.status.success(),
+        "{args:?}: {}",
+        String::from_utf8_lossy(&run.stderr)
+    );
+    json(&run.stdout)
+}
+
 #[test]
 fn rpm_notches_follow_the_motor_columns_and_remove_their_harmonics() {
     let dir = tempfile::tempdir().unwrap();
     let (log, platform) = write_log(dir.path());
     let out = dir.path().join("f.csv");
-    let run = gyroaid()
-        .current_dir(dir.path())
-        .arg("--json")
-        .arg("filter")
-        .arg(&log)
-        .arg("--platform")
-        .arg(&platform)
-        .args(["--filter", "rpm:3+dyn-notch:1:100:600+pt1:300"])
-        .args(["--motor-column", "m_a,m_b[rpm]", "--out"])
-        .arg(&out)
-        .output()
-        .unwrap();
-    assert!(
-        run.status.success(),
-        "{}",
-        String::from_utf8_lossy(&run.stderr)
+    let v = filter_json(
+        dir.path(),
+        &[&log, &platform, &out],
+        &[
+            "--filter",
+            "rpm:3+dyn-notch:1:100:600+pt1:300",
+            "--motor-column",
+            "m_a,m_b[rpm]",
+        ],
     );
-    let v = json(&run.stdout);
     let settings = &v["axes"][0]["settings"];
     assert_eq!(
         settings["spec"], "rpm:3:100:5+dyn-notch:1:100:600:3+pt1:300",
@@ -189,24 +193,18 @@ fn motor_units_convert_erpm_with_the_pole_count() {
         .replace(&format!(",{MOTOR_A_HZ},"), ",630,");
     std::fs::write(&log, text).unwrap();
     let out = dir.path().join("f.csv");
-    let run = gyroaid()
-        .current_dir(dir.path())
-        .arg("--json")
-        .arg("filter")
-        .arg(&log)
-        .arg("--platform")
-        .arg(&platform)
-        .args(["--filter", "rpm:3", "--motor-column", "eRPM[0]"])
-        .args(["--motor-poles", "14", "--out"])
-        .arg(&out)
-        .output()
-        .unwrap();
-    assert!(
-        run.status.success(),
-        "{}",
-        String::from_utf8_lossy(&run.stderr)
+    let v = filter_json(
+        dir.path(),
+        &[&log, &platform, &out],
+        &[
+            "--filter",
+            "rpm:3",
+            "--motor-column",
+            "eRPM[0]",
+            "--motor-poles",
+            "14",
+        ],
     );
-    let v = json(&run.stdout);
     assert_eq!(
         v["axes"][0]["settings"]["motor_columns"][0],
         "eRPM[0] (eRPM/100, 14 poles)"

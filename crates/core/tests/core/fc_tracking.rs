@@ -12,24 +12,9 @@ use gyroaid_core::{Error, FrequencyResponse, RateFilter, notch};
 use rand::SeedableRng;
 use rand_distr::{Distribution, Normal};
 
-/// The amplitude of the `freq_hz` sine in `y` (sampled at `fs`), by least squares on
-/// `[sin, cos, 1]`.
+/// The amplitude of the `freq_hz` sine in `y` (sampled at `fs`, from sample 0).
 fn amplitude(y: &[f64], freq_hz: f64, fs: f64) -> f64 {
-    let (mut ss, mut cc, mut sc, mut ys, mut yc) = (0.0, 0.0, 0.0, 0.0, 0.0);
-    let mean = y.iter().sum::<f64>() / y.len() as f64;
-    for (i, v) in y.iter().enumerate() {
-        let p = std::f64::consts::TAU * freq_hz * i as f64 / fs;
-        let (s, c) = p.sin_cos();
-        ss += s * s;
-        cc += c * c;
-        sc += s * c;
-        ys += (v - mean) * s;
-        yc += (v - mean) * c;
-    }
-    let det = ss * cc - sc * sc;
-    let a = (ys * cc - yc * sc) / det;
-    let b = (yc * ss - ys * sc) / det;
-    a.hypot(b)
+    gyroaid_testkit::close::sine_amplitude(y, freq_hz, fs, 0)
 }
 
 type BfNotch = DynamicNotch<f64, 72, 3>;
