@@ -62,7 +62,10 @@ fn noise_of_a_ulog_equals_noise_of_its_csv_export() {
     b.extend(lenient);
     let from_ulog = run_text(&a);
     assert!(from_ulog.contains("gyro_rad[2]"), "{from_ulog}");
-    assert_eq!(from_ulog, run_text(&b));
+    // The ULog's summary says what its logger reported lost; the CSV export cannot.
+    let (damage, rest) = from_ulog.split_once('\n').unwrap();
+    assert_eq!(damage, "log: 4 logger dropout(s), 119 ms in all");
+    assert_eq!(rest, run_text(&b));
     // The JSON says where the time came from and that nothing was skipped.
     let dir = tempfile::tempdir().unwrap();
     let out = gyroaid()
