@@ -541,6 +541,7 @@ mod tests {
                 noise: NoiseOrigin::Platform(platform.filter.noise),
                 figures: false,
                 throttle: None,
+                motors: &[],
             }
         }
         let (g, a) = input_of(0..n);
@@ -630,6 +631,7 @@ mod tests {
             noise: NoiseOrigin::Platform(platform.filter.noise),
             figures: false,
             throttle: None,
+            motors: &[],
         };
         assert!(StreamedFilter::start(&input).unwrap().is_none());
         assert!(!StreamedFilter::streams(&input.filter));

@@ -16,6 +16,7 @@ mod noise_ieee952_trust; // IEEE-952 terms against the curve: ADIS, PX4, simulat
 mod noise_levels; // the paper's noise level against closed forms
 mod noise_offset; // a 1e7 offset (raw OCXO readings in Hz) against a 50-digit reference
 mod noise_welch; // Welch PSD against scipy.signal
+mod notch_specs; // the rpm and dyn-notch spec stages: scipy iirnotch cascades, the core RpmNotch, a stepped tone
 mod optimal_end_to_end; // the model filter on simulated logs
 mod optimal_filter; // the model filter, the optimum and the smoother, analytically
 mod sim_kinematics; // the simulator's rigid-body kinematics against closed forms

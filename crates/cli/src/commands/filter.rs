@@ -29,7 +29,7 @@ use std::path::PathBuf;
 
 use gyroaid_analysis::filter_spec::{FilterSpec, Stage};
 use gyroaid_analysis::log_filter::{
-    self, Acceleration, AlphaRecord, LogFilterError, LogFilterInput, NoiseOrigin,
+    self, Acceleration, AlphaRecord, LogFilterError, LogFilterInput, MotorRecord, NoiseOrigin,
 };
 use gyroaid_analysis::optimal::Objective;
 use gyroaid_analysis::platform::Platform;
@@ -47,6 +47,7 @@ use crate::io::exit::UsageError;
 use crate::io::log::{
     PlatformLogArgs, accel_requests, gyro_requests, read_platform_log, read_static_log,
 };
+use crate::io::motors::{self, MotorArgs, MotorRequest};
 use crate::io::output::{Outputs, is_stdout};
 use crate::io::platform::{load_platform, platform_at_rate};
 use crate::io::{ColumnRequest, Input, Quantity, TimeReport};
@@ -90,7 +91,10 @@ pub struct Args {
     #[arg(long, value_name = "FILE")]
     pub platform: Option<PathBuf>,
     /// The filter: `butterworth:ORDER:CUTOFF_HZ`, `pt1:CUTOFF_HZ`, `pt2:…`, `pt3:…`,
-    /// `notch:CENTRE_HZ:BANDWIDTH_HZ`, chains with `+` (`pt1:80+notch:220:40`), `kalman`,
+    /// `notch:CENTRE_HZ:BANDWIDTH_HZ`, Betaflight's dynamic notch
+    /// `dyn-notch[:COUNT[:MIN_HZ:MAX_HZ[:Q]]]` (default 3:100:600:3), RPM notches
+    /// `rpm[:HARMONICS[:MIN_HZ[:Q]]]` (default 3:100:5, with --motor-column), chains with `+`
+    /// (`rpm:3+dyn-notch:1:100:600+pt1:100`), `kalman`,
     /// `bias-aware`, `optimal[:rate|noise|los]`, `smoother[:LAG_MS]`, `raw`; bare `butterworth`
     /// and `pt1` take the platform's order and cutoff (default: the platform's `[filter] kind`).
     #[arg(long, value_name = "SPEC")]
@@ -142,6 +146,9 @@ pub struct Args {
     /// as a plain number in its own unit and binned over its range in the log.
     #[arg(long, value_name = "COLUMN", requires = "report")]
     pub throttle_column: Option<String>,
+    /// The motor frequencies of the `rpm` notches.
+    #[command(flatten)]
+    pub motors: MotorArgs,
     /// Read the whole log into memory even where the job streams. A CSV log (plain or gzip)
     /// filtered by `butterworth`, `pt1`, `raw`, `kalman` or `bias-aware` into a file, without
     /// `--report`, is read, filtered and written in blocks, in the memory of a block; every
@@ -197,6 +204,7 @@ pub fn run(args: &Args, ctx: &Context) -> anyhow::Result<()> {
     }
     let platform = load_platform(args.platform.as_deref())?.platform;
     let spec = filter_spec(args, &platform)?;
+    let motor_requests = motors::requests(&args.motors, &spec)?;
     let needs_alpha = spec.uses_acceleration();
     let kalman =
         log_filter::spec_reads_acceleration(&spec, &platform, !args.alpha_column.is_empty());
@@ -224,6 +232,7 @@ pub fn run(args: &Args, ctx: &Context) -> anyhow::Result<()> {
         None => None,
     };
     requests.extend(throttle.iter().cloned());
+    requests.extend(motor_requests.iter().map(|m| m.request.clone()));
 
     let job = Job {
         platform,
@@ -233,6 +242,7 @@ pub fn run(args: &Args, ctx: &Context) -> anyhow::Result<()> {
         alphas,
         accels,
         throttle,
+        motors: motor_requests,
         requests,
     };
     if streamed::chosen(args, &input, &job.spec) && streamed::run(args, ctx, &input, &job)? {
@@ -252,7 +262,9 @@ struct Job {
     alphas: Vec<(Axis, ColumnRequest)>,
     accels: Vec<ColumnRequest>,
     throttle: Option<ColumnRequest>,
-    /// Every column read, in this order: gyros, alphas, accelerometers, throttle.
+    /// The motor frequencies of the `rpm` notches.
+    motors: Vec<MotorRequest>,
+    /// Every column read, in this order: gyros, alphas, accelerometers, throttle, motors.
     requests: Vec<ColumnRequest>,
 }
 
@@ -312,6 +324,7 @@ impl Job {
         acceleration: Acceleration<'a>,
         noise: NoiseOrigin,
         throttle: Option<(&'a str, &'a [f64])>,
+        motors: &'a [MotorRecord<'a>],
     ) -> LogFilterInput<'a> {
         LogFilterInput {
             platform,
@@ -325,6 +338,7 @@ impl Job {
             noise,
             figures: args.report.is_some(),
             throttle,
+            motors,
         }
     }
 }
@@ -381,6 +395,14 @@ fn run_in_memory(args: &Args, ctx: &Context, input: &Input, job: &Job) -> anyhow
     let notes = read_notes(args, &platform, rate_note, &table.time_report)?;
     let column = |r: &ColumnRequest, _: usize| table.values(&r.name).unwrap_or(&[]);
     let (gyro_records, acceleration) = job.records(&column);
+    let motor_hz = motors::records(&table, &job.motors, &args.motors)?;
+    let motor_records: Vec<MotorRecord<'_>> = motor_hz
+        .iter()
+        .map(|(column, hz)| MotorRecord {
+            column,
+            frequency_hz: hz,
+        })
+        .collect();
     let noise = noise_origin(args, job.kalman, &platform, progress.as_ref())?;
     drop(progress);
 
@@ -395,6 +417,7 @@ fn run_in_memory(args: &Args, ctx: &Context, input: &Input, job: &Job) -> anyhow
         acceleration,
         noise,
         throttle,
+        &motor_records,
     ))
     .map_err(usage_error)?;
     let result = FilterResult::new(

@@ -51,6 +51,7 @@ pub(super) fn chosen(
         Input::Stdin => false,
     };
     !args.in_memory
+        && args.motors.motor_column.is_empty()
         && args.report.is_none()
         && !is_stdout(&args.out)
         && StreamedFilter::streams(spec)
@@ -292,6 +293,7 @@ impl Run<'_> {
                 acceleration.clone(),
                 self.noise.clone(),
                 None,
+                &[],
             );
             let started = StreamedFilter::start(&first).map_err(usage_error)?;
             self.filter = Some(started.ok_or_else(|| {
