@@ -237,7 +237,7 @@ pub fn tune(r: &TuneResult) -> String {
     ));
     for a in &r.axes {
         s.push_str(&format!(
-            "  {:<5} {:>12.5e} {:>12} {:>7} {:>12.5e} {:>12} {:>7} {:>9.5} {:>9} {:>10.2} {:>12.5}\n",
+            "  {:<5} {:>12.5e} {:>12} {:>7} {:>12.5e} {:>12} {:>7} {:>9.5} {:>9} {:>10.2} {:>12}\n",
             a.axis.to_string(),
             a.r_deg2_s2,
             opt(a.spec_r_deg2_s2, &|v| format!("{v:.5e}")),
@@ -248,7 +248,11 @@ pub fn tune(r: &TuneResult) -> String {
             a.steady_gain,
             opt(a.spec_steady_gain, &|v| format!("{v:.5}")),
             a.crossover_hz,
-            a.predicted_level_deg_s_rt_hz,
+            // No level without a filter to predict it (Q = 0 and no specs: K = 0).
+            opt(
+                Some(a.predicted_level_deg_s_rt_hz).filter(|v| v.is_finite()),
+                &|v| format!("{v:.5}")
+            ),
         ));
     }
     s.push_str("\n  R from the Welch density N²·fs/2 (a check of whiteness):\n");

@@ -70,15 +70,22 @@ impl OpenLog<'_> {
         }
     }
 
-    /// Reads the requested columns, one column per request: a request naming a whole array
-    /// or a range (`gyroADC`) is refused, naming its elements, in every format.
-    pub fn read(self, requests: &[ColumnRequest]) -> anyhow::Result<Table> {
+    /// Refuses a request that names a whole array or a range (`gyroADC`) where one column is
+    /// read per request, naming its elements; a flight log's reader gives the same refusal.
+    pub fn refuse_arrays(&self, requests: &[ColumnRequest]) -> Result<(), UsageError> {
         if !matches!(self, OpenLog::Flight(_)) {
             let names = self.column_names();
             for r in requests.iter().filter(|r| !self.has_column(r)) {
                 single_column(r, &names)?;
             }
         }
+        Ok(())
+    }
+
+    /// Reads the requested columns, one column per request: a request naming a whole array
+    /// or a range (`gyroADC`) is refused, naming its elements, in every format.
+    pub fn read(self, requests: &[ColumnRequest]) -> anyhow::Result<Table> {
+        self.refuse_arrays(requests)?;
         match self {
             OpenLog::Csv(t) => Ok(t.read(requests)?),
             OpenLog::Flight(f) => f.read(requests, false),

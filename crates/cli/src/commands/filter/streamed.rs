@@ -79,10 +79,14 @@ pub(super) fn run(args: &Args, ctx: &Context, input: &Input, job: &Job) -> anyho
     let (platform, rate_note) = platform_at_rate(&job.platform, rate_hz);
     let progress = ctx.progress();
     let noise = noise_origin(args, job.kalman, &platform, progress.as_ref())?;
-    let OpenLog::Csv(table) = open_log(input, &options, &choice, progress.as_ref())? else {
+    let log = open_log(input, &options, &choice, progress.as_ref())?;
+    let requests = args.read.requests(&job.requests);
+    log.refuse_arrays(&requests)?;
+    // Moved out whole (not partly), so that nothing borrows `progress` past `blocks`.
+    let OpenLog::Csv(table) = std::convert::identity(log) else {
         return Ok(false);
     };
-    let mut blocks = table.blocks(&args.read.requests(&job.requests))?;
+    let mut blocks = table.blocks(&requests)?;
     let mut run = Run {
         args,
         job,
