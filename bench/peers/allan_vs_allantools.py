@@ -3,7 +3,7 @@ lists, and OADEV at every τ on 10⁴ … 10⁶ samples.
 
 Usage (allantools from a virtual environment outside the repo):
 
-    /work/venv/bin/python bench/peers/allan_vs_allantools.py [--repeats 3] [--scale 1.0]
+    python3 bench/peers/allan_vs_allantools.py [--repeats 3] [--scale 1.0]
 
 1. Makes seeded records (numpy default_rng(14)) and writes them as raw little-endian f64 to a
    temporary directory outside the repo:

@@ -2,7 +2,7 @@
 
 Usage (pyarrow from a virtual environment outside the repo):
 
-    /work/venv/bin/python bench/peers/columnar_read.py [--rows 10000000] [--repeats 3]
+    python3 bench/peers/columnar_read.py [--rows 10000000] [--repeats 3]
 
 1. Generates a seeded log (numpy default_rng(18): 800 Hz, t[s] and three gyro columns in
    deg/s, white noise plus a bias) and writes it to a temporary directory outside the repo

@@ -8,7 +8,7 @@ gyroaid (`csv_speed FILE 1`: the columns a, b, c and the time column, checked) -
 and prints MB/s of both (best wall time), their ratio, the CPU seconds of the best runs and the
 load average before and after, so that numbers taken on a shared machine can be judged.
 
-    /work/venv/bin/python bench/peers/csv_read_vs_pandas.py [--rows N] [--file PATH] [--repeats 3]
+    python3 bench/peers/csv_read_vs_pandas.py [--rows N] [--file PATH] [--repeats 3]
 
 Both readers decode every column they read to float64 and keep it in memory; the file is in the
 page cache for both (each is run more than once and the best time is kept).

@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Whole-process timing of two jobs, gyroaid against the Python pipeline an analyst would write.
 
-    /work/venv/bin/python bench/peers/end_to_end.py [--rows 10000000] [--repeats 3] [--quick]
+    python3 bench/peers/end_to_end.py [--rows 10000000] [--repeats 3] [--quick]
         [--file PATH] [--gyroaid PATH] [--jobs noise,filter]
 
 The log: a CSV of `--rows` rows at 800 Hz (10^7 rows: 3.5 h, about 290 MB) with the columns

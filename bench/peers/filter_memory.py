@@ -3,7 +3,7 @@ against the whole log in memory (`--in-memory`) of the same binary, and the main
 
 Usage:
 
-    /work/venv/bin/python bench/peers/filter_memory.py [--rows 100000000] [--runs 2]
+    python3 bench/peers/filter_memory.py [--rows 100000000] [--runs 2]
         [--filter SPEC] [--ours PATH] [--main PATH] [--keep DIR]
 
 1. Checks the free disk space of the temporary folder (`df`; a row of the simulated log is
@@ -13,8 +13,8 @@ Usage:
    (`--ours`, default `target/release/gyroaid`, built with `cargo build --release -p
    gyroaid`; it writes in blocks), under `/usr/bin/time -v`: its peak RSS is printed too.
 3. Runs `gyroaid filter LOG --filter SPEC --out OUT` of this checkout (streamed), the same
-   with `--in-memory`, and the main binary (`--main`, default
-   `/work/main/target/release/gyroaid`, skipped when missing), alternating, `--runs` times
+   with `--in-memory`, and another binary to compare with (`--main PATH`, say a build of the last
+   release; skipped when not given or missing), alternating, `--runs` times
    each, each under `/usr/bin/time -v` (else `getrusage`); prints the best time and the peak
    RSS of each, and the ratio of rows/s of the streamed run to the in-memory run. The machine
    is shared: read the ratios (measured in the same minutes), not the absolute times.
@@ -65,7 +65,7 @@ def main():
     ap.add_argument("--runs", type=int, default=2)
     ap.add_argument("--filter", default="kalman")
     ap.add_argument("--ours", default=OURS)
-    ap.add_argument("--main", default="/work/main/target/release/gyroaid")
+    ap.add_argument("--main", default=None)
     ap.add_argument("--keep")
     args = ap.parse_args()
     folder = args.keep or tempfile.mkdtemp(prefix="gyroaid-filter-memory-")
@@ -86,7 +86,7 @@ def main():
         print(f"simulate: {args.rows} rows, {os.path.getsize(log) / 1e9:.2f} GB in {wall:.1f} s, "
               f"peak RSS {rss_kb / 1024:.0f} MB")
         runs = [("streamed", [ours]), ("in memory", [ours, "--in-memory"])]
-        if os.path.exists(args.main):
+        if args.main and os.path.exists(args.main):
             runs.append(("main", [args.main]))
         else:
             print(f"main: {args.main} missing, skipped")

@@ -10,7 +10,7 @@ timed mode, best of 7), and prints MB/s of both and their ratio. Both open the f
 - pyulog: `ULog(path, ["sensor_combined"])`, then the `gyro_rad[0..2]` arrays;
 - orangebox: `Parser.load(path)`, then `gyroADC[0..2]` of every main frame into lists.
 
-    /work/venv/bin/python bench/peers/logs_vs_pyulog_orangebox.py [FILE ...]
+    python3 bench/peers/logs_vs_pyulog_orangebox.py [FILE ...]
 
 pyulog installs from PyPI (`pip install pyulog`). orangebox 0.5.0's wheel declares a console
 script that current pip rejects; unpack it instead and put it on the path:

@@ -2,7 +2,7 @@
 
 Usage (peers from a virtual environment outside the repo):
 
-    /work/venv/bin/python bench/peers/noise_vs_peers.py [--samples 10000000] [--repeats 5]
+    python3 bench/peers/noise_vs_peers.py [--samples 10000000] [--repeats 5]
 
 1. Generates a seeded record (numpy default_rng(7): bias 0.4 + white 0.35 + a slow random walk,
    100 Hz) and writes it as raw little-endian f64 to a temporary directory outside the repo.

@@ -3,7 +3,7 @@
 
 Run from the repository root:
 
-    /work/venv/bin/python reference/core/make_core_goldens.py
+    python3 reference/core/make_core_goldens.py
 
 It writes, next to itself:
 

@@ -3,7 +3,7 @@
 
 Run from the repository root:
 
-    /work/venv/bin/python reference/filter_spec/make_notch_goldens.py
+    python3 reference/filter_spec/make_notch_goldens.py
 
 It writes `rpm_static.json` next to itself: for a few sample rates, specs and constant motor
 frequencies, the input record and the output of the equivalent chain of static notches made

@@ -1,6 +1,6 @@
 """Golden Allan-family deviations from allantools for gyroaid's allan module.
 
-Run:  /work/venv/bin/python reference/noise/gen_allan.py
+Run:  python3 reference/noise/gen_allan.py
 Writes reference/noise/allan_golden.json with the seeded input records and, per record and
 estimator, allantools' (taus, devs, ns) at explicit averaging factors. Every value is also
 recomputed here with an independent numpy long-double implementation on the mean-removed data

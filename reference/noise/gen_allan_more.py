@@ -1,7 +1,7 @@
 """Golden values from allantools for gyroaid's estimators beyond the classic five:
 TDEV, TOTDEV, MTOTDEV, TTOTDEV, HTOTDEV, Theo1, TheoBR, TheoH, TIE rms and MTIE.
 
-Run:  /work/venv/bin/python reference/noise/gen_allan_more.py
+Run:  python3 reference/noise/gen_allan_more.py
 Writes reference/noise/allan_more_golden.json. Records: PHASE.DAT (phase, 1001 points), the
 OCXO (y = f/1e7 - 1, 19982 points; its first 2000 for the O(N m) estimators) read from
 stable32/, and two seeded records stored as integer counts (value = offset + count * lsb, as in

@@ -4,7 +4,7 @@ at a few factors; and PHASE.DAT (phase data) shifted by 10⁶ s (the float64 sum
 OADEV, MDEV, TOTDEV and TIE rms. All computed with mpmath from exactly those float64 inputs (the
 mean removed in 50 digits, so nothing here depends on float64 cancellation).
 
-Run:  /work/venv/bin/python reference/noise/gen_offset.py   (writes offset_golden.json)
+Run:  python3 reference/noise/gen_offset.py   (writes offset_golden.json)
 Tolerance used by crates/analysis/tests/analysis/noise_offset.rs: 1e-12 relative.
 """
 import json, os

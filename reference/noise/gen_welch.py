@@ -1,6 +1,6 @@
 """Golden Welch PSDs and periodograms from scipy.signal for gyroaid's psd module.
 
-Run:  /work/venv/bin/python reference/noise/gen_welch.py
+Run:  python3 reference/noise/gen_welch.py
 Writes reference/noise/welch_golden.json: the input records (seeded, numpy default_rng) and, per
 case, scipy's arguments and output. Tolerance used by crates/analysis/tests/analysis/noise_welch.rs: 1e-10
 relative to the largest bin of each case (bins many decades below the peak are compared with the

@@ -5,7 +5,7 @@ Re-implements, independently of the Rust code, the rules that reproduce Stable32
 files with bounds, 10 all-tau files) that each rule is needed for: every variant drops one rule.
 Also runs allantools' own noise-identification pieces on the same rows.
 
-    /work/venv/bin/python reference/noise/stable32_noise_id.py
+    python3 reference/noise/stable32_noise_id.py
 
 Not needed by the tests (they hold the same rules and assert every row); the table it prints
 is the one in README.md, "How Stable32 identifies the noise type".

@@ -4,7 +4,7 @@
 
 Run from the repository root:
 
-    /work/venv/bin/python reference/optimal/make_optimal_goldens.py
+    python3 reference/optimal/make_optimal_goldens.py
 
 Writes, in this folder:
 

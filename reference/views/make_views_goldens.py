@@ -3,7 +3,7 @@
 
 Run from the repository root:
 
-    /work/venv/bin/python reference/views/make_views_goldens.py
+    python3 reference/views/make_views_goldens.py
 
 It writes spectrogram.json next to itself. Deterministic (numpy.random.default_rng, fixed seed);
 floats round-trip exactly, missing values are null. See README.md.
