@@ -88,7 +88,7 @@ def main():
         runs = [("streamed", [ours]), ("in memory", [ours, "--in-memory"])]
         if args.main and os.path.exists(args.main):
             runs.append(("main", [args.main]))
-        else:
+        elif args.main:
             print(f"main: {args.main} missing, skipped")
         best = {}
         for _ in range(args.runs):
