@@ -817,6 +817,19 @@ pub struct GyroChain {
     sample_rate_hz: f64,
 }
 
+/// The states of a static [`GyroChain`] run in blocks, one per stage
+/// ([`GyroChain::start`], [`GyroChain::step_slice`]).
+#[derive(Clone, Debug, PartialEq)]
+pub struct ChainState(Vec<StageState>);
+
+#[derive(Clone, Debug, PartialEq)]
+enum StageState {
+    Sos(<Sos<f64> as RateFilter<f64>>::State),
+    Pt1(<Pt1<f64> as RateFilter<f64>>::State),
+    Pt2(<Pt2<f64> as RateFilter<f64>>::State),
+    Pt3(<Pt3<f64> as RateFilter<f64>>::State),
+}
+
 /// What a run of a [`GyroChain`] gives beside the filtered record.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct ChainRun {
@@ -915,6 +928,53 @@ impl GyroChain {
         }
         run.rate_rad_s = out;
         run
+    }
+
+    /// Whether the chain runs in blocks ([`GyroChain::start`]): every stage is static (no
+    /// dynamic or RPM notch, whose runs look at the whole record or the motors).
+    pub fn streams(&self) -> bool {
+        self.stages
+            .iter()
+            .all(|s| !matches!(s, GyroStage::DynNotch(_) | GyroStage::Rpm { .. }))
+    }
+
+    /// The states of a chain that [`streams`](GyroChain::streams), every stage started at
+    /// `first_rad_s` (the record's first finite sample, as [`GyroChain::run`] starts them);
+    /// `None` for a chain with a dynamic or RPM notch.
+    pub fn start(&self, first_rad_s: f64) -> Option<ChainState> {
+        let mut states = Vec::with_capacity(self.stages.len());
+        for stage in &self.stages {
+            states.push(match stage {
+                GyroStage::Sos(f) => StageState::Sos(f.start(first_rad_s)),
+                GyroStage::Pt1(f) => StageState::Pt1(f.start(first_rad_s)),
+                GyroStage::Pt2(f) => StageState::Pt2(f.start(first_rad_s)),
+                GyroStage::Pt3(f) => StageState::Pt3(f.start(first_rad_s)),
+                GyroStage::DynNotch(_) | GyroStage::Rpm { .. } => return None,
+            });
+        }
+        Some(ChainState(states))
+    }
+
+    /// Runs the next block of a record through a chain started with [`GyroChain::start`]:
+    /// `out_rad_s[k]` for every `k` below the shorter of the two slices. The blocks of a
+    /// record give the bits [`GyroChain::run`] gives on the whole of it (each stage is a
+    /// recursion over single samples; a NaN sample comes out NaN and leaves the stages as
+    /// they were).
+    pub fn step_slice(&self, state: &mut ChainState, gyro_rad_s: &[f64], out_rad_s: &mut [f64]) {
+        let n = gyro_rad_s.len().min(out_rad_s.len());
+        let out = &mut out_rad_s[..n];
+        out.copy_from_slice(&gyro_rad_s[..n]);
+        let mut input = vec![0.0; n];
+        for (stage, s) in self.stages.iter().zip(&mut state.0) {
+            input.copy_from_slice(out);
+            match (stage, s) {
+                (GyroStage::Sos(f), StageState::Sos(s)) => f.step_slice(s, &input, &[], out),
+                (GyroStage::Pt1(f), StageState::Pt1(s)) => f.step_slice(s, &input, &[], out),
+                (GyroStage::Pt2(f), StageState::Pt2(s)) => f.step_slice(s, &input, &[], out),
+                (GyroStage::Pt3(f), StageState::Pt3(s)) => f.step_slice(s, &input, &[], out),
+                _ => unreachable!("a chain's states are made by its own `start`"),
+            }
+        }
     }
 
     /// The analytic response of the chain's static stages at `freq_hz` (responses multiplied,

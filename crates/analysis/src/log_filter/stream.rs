@@ -18,9 +18,11 @@
 //!   per-block two-pass moments merged by Chan's formulas, within 1e-12 relative of the
 //!   two-pass numbers on a static log (the line's residual loses the digits its trend
 //!   cancels: a record whose trend is 10⁶ times its noise keeps about 4 of the residual's);
-//! * only the low-passes, the raw gyro and the paper's Kalman filters stream
-//!   ([`StreamedFilter::start`] gives `None` for a chain, a model filter or the smoother,
-//!   which run in memory), and the report's figures are never made.
+//! * the low-passes, the static notch and their chains (`pt1:80+notch:220:40`), the raw gyro
+//!   and the paper's Kalman filters stream; [`StreamedFilter::start`] gives `None` for a
+//!   chain with a dynamic or RPM notch (the one looks at the spectrum, the other at the
+//!   motors), a model filter or the smoother, which run in memory; and the report's figures
+//!   are never made.
 
 use gyroaid_core::filter::RateFilter;
 use gyroaid_core::units::DEG_PER_RAD;
@@ -29,6 +31,7 @@ use super::{
     Acceleration, AxisFiltered, AxisRecords, Built, FilteredLog, LogFilterError, LogFilterInput,
     filter_log_built, summary_notes,
 };
+use crate::filter_spec::{ChainState, GyroChain};
 use crate::rate_filter::{self, AxisFilter};
 use crate::{levels, stationarity};
 
@@ -63,6 +66,7 @@ enum State {
     Kalman(<gyroaid_core::kalman::RateKalman<f64> as RateFilter<f64>>::State),
     SteadyKalman(<gyroaid_core::kalman::SteadyStateRate<f64> as RateFilter<f64>>::State),
     BiasAware(<gyroaid_core::bias::BiasAwareKalman<f64> as RateFilter<f64>>::State),
+    Chain(ChainState),
 }
 
 /// Evaluates `$body` with `$f` the filter and `$s` its state (of the same kind).
@@ -80,7 +84,31 @@ macro_rules! with_state {
     };
 }
 
-fn start_state(filter: &AxisFilter, first_rad_s: f64) -> State {
+/// The filter of one axis: one of [`AxisFilter`], or a chain of static gyro stages.
+enum Runner {
+    Axis(AxisFilter),
+    Chain(GyroChain),
+}
+
+impl Runner {
+    fn uses_acceleration(&self) -> bool {
+        match self {
+            Runner::Axis(f) => f.uses_acceleration(),
+            Runner::Chain(_) => false,
+        }
+    }
+}
+
+fn start_state(filter: &Runner, first_rad_s: f64) -> State {
+    let filter = match filter {
+        Runner::Axis(f) => f,
+        Runner::Chain(c) => {
+            return State::Chain(
+                c.start(first_rad_s)
+                    .expect("StreamedFilter::start takes the chains that stream only"),
+            );
+        }
+    };
     match filter {
         // The pass-through has no state.
         AxisFilter::Raw(_) => State::Raw(()),
@@ -95,7 +123,7 @@ fn start_state(filter: &AxisFilter, first_rad_s: f64) -> State {
 /// One axis: its filter and state, the rows held back before its first finite gyro sample,
 /// its counts and the moments of its levels.
 struct AxisRun {
-    filter: AxisFilter,
+    filter: Runner,
     state: Option<State>,
     /// Gyro and angular acceleration held back until the first finite gyro sample.
     waiting: (Vec<f64>, Vec<f64>),
@@ -224,24 +252,30 @@ impl Settled {
 }
 
 impl StreamedFilter {
-    /// Whether `spec` streams: one low-pass (`butterworth`, `pt1`), the raw gyro, or one of
-    /// the paper's Kalman filters (`kalman`, `bias-aware`); [`StreamedFilter::start`] gives
-    /// `None` for every other spec. Lets a caller choose its path before reading anything.
+    /// Whether `spec` streams: the raw gyro, one of the paper's Kalman filters (`kalman`,
+    /// `bias-aware`), or low-passes and static notches alone or chained (`butterworth`, `pt1`,
+    /// `pt2`, `pt3`, `notch`); [`StreamedFilter::start`] gives `None` for every other spec.
+    /// Lets a caller choose its path before reading anything.
     pub fn streams(spec: &crate::filter_spec::FilterSpec) -> bool {
         use crate::filter_spec::Stage;
-        matches!(
-            spec.stages(),
-            [Stage::Butterworth { .. }
-                | Stage::Pt1 { .. }
-                | Stage::Raw
-                | Stage::Kalman
-                | Stage::BiasAware]
-        )
+        match spec.stages() {
+            [Stage::Raw | Stage::Kalman | Stage::BiasAware] => true,
+            stages => stages.iter().all(|s| {
+                matches!(
+                    s,
+                    Stage::Butterworth { .. }
+                        | Stage::Pt1 { .. }
+                        | Stage::Pt2 { .. }
+                        | Stage::Pt3 { .. }
+                        | Stage::Notch { .. }
+                )
+            }),
+        }
     }
 
     /// Designs the filters of `first` (the first block, as [`super::filter_log`] would on it)
-    /// and gets ready for the blocks; `None` when the filter does not stream (a chain of
-    /// gyro-only stages, a model filter, the smoother: run them with
+    /// and gets ready for the blocks; `None` when the filter does not stream (a chain with
+    /// a dynamic or RPM notch, a model filter, the smoother: run them with
     /// [`super::filter_log`]). Give `first` to [`StreamedFilter::push`] too.
     pub fn start(first: &LogFilterInput<'_>) -> Result<Option<Self>, LogFilterError> {
         let input = LogFilterInput {
@@ -253,12 +287,13 @@ impl StreamedFilter {
         let mut filters = Vec::new();
         for b in built {
             match b {
-                Built::Axis(f) => filters.push(f),
+                Built::Axis(f) => filters.push(Runner::Axis(f)),
+                Built::Chain(c) if c.streams() => filters.push(Runner::Chain(c)),
                 _ => return Ok(None),
             }
         }
         let fs = first.platform.sample_rate_hz;
-        let kalman = filters.iter().any(AxisFilter::uses_acceleration);
+        let kalman = filters.iter().any(Runner::uses_acceleration);
         let from_array = kalman && matches!(first.acceleration, Acceleration::Array { .. });
         let axes = filters
             .into_iter()
@@ -406,7 +441,13 @@ impl AxisRun {
     fn step(&mut self, gyro: &[f64], alpha: &[f64]) -> Vec<f64> {
         let mut out = vec![0.0; gyro.len()];
         let state = self.state.as_mut().expect("started");
-        with_state!(&self.filter, state, f, s => f.step_slice(s, gyro, alpha, &mut out));
+        match (&self.filter, state) {
+            (Runner::Chain(c), State::Chain(s)) => c.step_slice(s, gyro, &mut out),
+            (Runner::Axis(filter), state) => {
+                with_state!(filter, state, f, s => f.step_slice(s, gyro, alpha, &mut out));
+            }
+            (Runner::Chain(_), _) => unreachable!("a state is made by its own filter"),
+        }
         out
     }
 
@@ -426,10 +467,10 @@ impl AxisRun {
         fs: f64,
         kalman: bool,
     ) {
-        let counts = self
-            .state
-            .as_ref()
-            .and_then(|state| with_state!(&self.filter, state, f, s => f.counts(s)));
+        let counts = self.state.as_ref().and_then(|state| match &self.filter {
+            Runner::Axis(filter) => with_state!(filter, state, f, s => f.counts(s)),
+            Runner::Chain(_) => None,
+        });
         let sat = |v: u64| u32::try_from(v).unwrap_or(u32::MAX);
         let run_missing_gyro = counts.map_or(sat(self.nan_gyro), |c| c.missing_gyro);
         a.missing_gyro = if kalman {
@@ -439,7 +480,9 @@ impl AxisRun {
         };
         a.missing_accel = counts.map_or(sat(self.nan_accel), |c| c.missing_accel);
         a.rejected = counts.map_or(0, |c| c.rejected);
-        if let (AxisFilter::BiasAware(_), Some(State::BiasAware(s))) = (&self.filter, &self.state) {
+        if let (Runner::Axis(AxisFilter::BiasAware(_)), Some(State::BiasAware(s))) =
+            (&self.filter, &self.state)
+        {
             a.final_bias_deg_s2 = Some(s.bias * DEG_PER_RAD);
         }
         let (li, ri) = self.input.result();
@@ -600,7 +643,17 @@ mod tests {
 
     #[test]
     fn blocks_give_the_in_memory_result() {
-        for spec in ["butterworth:2:50", "pt1:80", "kalman", "bias-aware", "raw"] {
+        for spec in [
+            "butterworth:2:50",
+            "pt1:80",
+            "kalman",
+            "bias-aware",
+            "raw",
+            "pt1:80+notch:220:40",
+            "pt2:90",
+            "pt3:120+bw:2:200",
+            "notch:50:10",
+        ] {
             // Long (the moments), short (the held head), a leading gap longer than a block.
             compare(spec, 20_000, 337, 0);
             compare(spec, 1_000, 64, 0);
@@ -609,7 +662,7 @@ mod tests {
     }
 
     #[test]
-    fn a_chain_and_the_model_filters_do_not_stream() {
+    fn moving_notches_and_the_model_filters_do_not_stream() {
         let platform = Platform::paper_default();
         let g = vec![0.0; 100];
         let gyros: Vec<GyroRecord<'_>> = platform
@@ -623,7 +676,7 @@ mod tests {
             .collect();
         let input = LogFilterInput {
             platform: &platform,
-            filter: "pt1:80+notch:220:40".parse().unwrap(),
+            filter: "optimal".parse().unwrap(),
             jerk_density_rad_s3_rt_hz: None,
             low_pass_from_platform: false,
             gyros: &gyros,
@@ -635,10 +688,26 @@ mod tests {
         };
         assert!(StreamedFilter::start(&input).unwrap().is_none());
         assert!(!StreamedFilter::streams(&input.filter));
-        for spec in ["butterworth:2:50", "pt1:80", "kalman", "bias-aware", "raw"] {
+        for spec in [
+            "butterworth:2:50",
+            "pt1:80",
+            "kalman",
+            "bias-aware",
+            "raw",
+            "notch:220:40",
+            "pt2:80",
+            "pt1:80+notch:220:40+bw:4:300",
+        ] {
             assert!(StreamedFilter::streams(&spec.parse().unwrap()), "{spec}");
         }
-        for spec in ["optimal", "smoother", "notch:220:40", "pt2:80"] {
+        for spec in [
+            "optimal",
+            "smoother",
+            "dyn-notch",
+            "rpm",
+            "pt1:80+dyn-notch",
+            "raw+pt1:80",
+        ] {
             assert!(!StreamedFilter::streams(&spec.parse().unwrap()), "{spec}");
         }
     }

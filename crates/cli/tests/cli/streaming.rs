@@ -134,7 +134,16 @@ fn check(log: &Path, args: &[&str], out_name: &str) -> Value {
 #[test]
 fn every_streamed_stage_gives_the_in_memory_file_and_summary() {
     let log = long_log();
-    for spec in ["butterworth:2:50", "pt1:80", "raw", "kalman", "bias-aware"] {
+    for spec in [
+        "butterworth:2:50",
+        "pt1:80",
+        "raw",
+        "kalman",
+        "bias-aware",
+        "pt1:80+notch:220:40",
+        "pt3:120+bw:2:200",
+        "notch:60:10",
+    ] {
         let s = check(log, &["--filter", spec, "--gaps", "fill"], "f.csv");
         assert_eq!(s["samples"], 300_000, "{spec}: the gaps are filled");
         assert_eq!(s["time_report"]["gaps"], 7, "{spec}");

@@ -3,7 +3,8 @@
 //!
 //! [`chosen`] takes this path for a CSV log (plain or gzip) when the job allows it: no
 //! `--report` (its figures need the whole log), a filter that streams
-//! ([`StreamedFilter::streams`]: `butterworth`, `pt1`, `raw`, `kalman`, `bias-aware`), an
+//! ([`StreamedFilter::streams`]: `raw`, `kalman`, `bias-aware`, or `butterworth`, `pt1`,
+//! `pt2`, `pt3` and `notch` alone or chained), an
 //! output file (not standard output, which could not be taken back after a late error) and
 //! an input that can be read twice (a regular file) unless `--rate` is given. Everything else
 //! runs in memory, as does a log this path declines after looking at it (a flight-controller
