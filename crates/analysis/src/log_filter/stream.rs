@@ -641,19 +641,23 @@ mod tests {
         }
     }
 
+    /// Every kind of spec that streams: each filter alone, and chains of static stages.
+    const STREAMED_SPECS: [&str; 10] = [
+        "butterworth:2:50",
+        "pt1:80",
+        "kalman",
+        "bias-aware",
+        "raw",
+        "pt1:80+notch:220:40",
+        "pt2:90",
+        "pt3:120+bw:2:200",
+        "notch:50:10",
+        "pt1:80+notch:220:40+bw:4:300",
+    ];
+
     #[test]
     fn blocks_give_the_in_memory_result() {
-        for spec in [
-            "butterworth:2:50",
-            "pt1:80",
-            "kalman",
-            "bias-aware",
-            "raw",
-            "pt1:80+notch:220:40",
-            "pt2:90",
-            "pt3:120+bw:2:200",
-            "notch:50:10",
-        ] {
+        for spec in STREAMED_SPECS {
             // Long (the moments), short (the held head), a leading gap longer than a block.
             compare(spec, 20_000, 337, 0);
             compare(spec, 1_000, 64, 0);
@@ -674,30 +678,24 @@ mod tests {
                 rate_rad_s: &g,
             })
             .collect();
-        let input = LogFilterInput {
-            platform: &platform,
-            filter: "optimal".parse().unwrap(),
-            jerk_density_rad_s3_rt_hz: None,
-            low_pass_from_platform: false,
-            gyros: &gyros,
-            acceleration: Acceleration::None,
-            noise: NoiseOrigin::Platform(platform.filter.noise),
-            figures: false,
-            throttle: None,
-            motors: &[],
-        };
-        assert!(StreamedFilter::start(&input).unwrap().is_none());
-        assert!(!StreamedFilter::streams(&input.filter));
-        for spec in [
-            "butterworth:2:50",
-            "pt1:80",
-            "kalman",
-            "bias-aware",
-            "raw",
-            "notch:220:40",
-            "pt2:80",
-            "pt1:80+notch:220:40+bw:4:300",
-        ] {
+        // Designed, then declined: a model filter, and a chain with a dynamic notch (800 Hz).
+        for spec in ["optimal", "pt1:80+dyn-notch:1:60:300"] {
+            let input = LogFilterInput {
+                platform: &platform,
+                filter: spec.parse().unwrap(),
+                jerk_density_rad_s3_rt_hz: None,
+                low_pass_from_platform: false,
+                gyros: &gyros,
+                acceleration: Acceleration::None,
+                noise: NoiseOrigin::Platform(platform.filter.noise),
+                figures: false,
+                throttle: None,
+                motors: &[],
+            };
+            assert!(StreamedFilter::start(&input).unwrap().is_none(), "{spec}");
+            assert!(!StreamedFilter::streams(&input.filter), "{spec}");
+        }
+        for spec in STREAMED_SPECS {
             assert!(StreamedFilter::streams(&spec.parse().unwrap()), "{spec}");
         }
         for spec in [

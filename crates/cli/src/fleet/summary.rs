@@ -648,6 +648,16 @@ impl Summary {
         types.push(CellType::Text);
         types
     }
+
+    /// The unit of every column, in header order (`""` for text, counts and ratios): the
+    /// bracket of the header cell, as the column tables give it.
+    #[cfg(feature = "columnar")]
+    fn units(&self) -> Vec<&'static str> {
+        let mut units = vec![""; LEAD.len()];
+        units.extend(self.kind.columns().iter().map(|c| c.1));
+        units.push("");
+        units
+    }
 }
 
 #[cfg(feature = "columnar")]
@@ -673,10 +683,11 @@ mod parquet_out {
         /// column's type (which the results never give) is null, never a wrong number.
         pub fn parquet(&self) -> Result<Vec<u8>, String> {
             let types = self.cell_types();
+            let units = self.units();
             let mut fields = Vec::with_capacity(self.header.len());
             let mut arrays: Vec<ArrayRef> = Vec::with_capacity(self.header.len());
             let mut buffer = ryu::Buffer::new();
-            for (k, (name, ty)) in self.header.iter().zip(&types).enumerate() {
+            for (k, ((name, ty), unit)) in self.header.iter().zip(&types).zip(units).enumerate() {
                 let cells = self.rows.iter().map(|r| r.0.get(k).map(|(_, v)| v));
                 let (data_type, array): (DataType, ArrayRef) = match ty {
                     CellType::Real => (
@@ -706,11 +717,7 @@ mod parquet_out {
                     ),
                 };
                 let mut field = Field::new(name, data_type, true);
-                if let Some(unit) = name
-                    .strip_suffix(']')
-                    .and_then(|n| n.split_once('['))
-                    .map(|(_, u)| u)
-                {
+                if !unit.is_empty() {
                     field = field
                         .with_metadata(HashMap::from([(UNIT_KEY.to_string(), unit.to_string())]));
                 }
